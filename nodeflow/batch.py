@@ -1,0 +1,310 @@
+"""The batch scheduler: each node over a whole clip at once, with a cache.
+
+Nodes run in topological order, each over every timestamp of the clip
+(vectorised when the node implements ``process_batch``). A feedback loop
+(nodes joined by back edges) cannot be run node by node, so it runs
+timestamp by timestamp with the same :class:`~nodeflow.runtime.Stepper` the
+streaming scheduler uses; the results of both modes are therefore the same.
+Outputs are cached (see :mod:`nodeflow.cache`); a run re-executes only the
+nodes whose key changed, and its report says which were served from cache.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+
+from nodeflow import __version__
+from nodeflow.cache import Cache, code_hash, digest, file_token
+from nodeflow.errors import NodeFailed
+from nodeflow.node import Node, RunContext, Source
+from nodeflow.profile import Profiler
+from nodeflow.runtime import (
+    StaticStore,
+    Stepper,
+    check_output,
+    close_nodes,
+    instantiate,
+    open_node,
+    slot_map,
+)
+from nodeflow.validate import CompiledGraph
+
+
+@dataclass
+class Stream:
+    """The packets of one port over a clip: increasing timestamps and their values."""
+
+    timestamps: list[int] = field(default_factory=list)
+    values: list[Any] = field(default_factory=list)
+
+    def by_timestamp(self) -> dict[int, Any]:
+        return dict(zip(self.timestamps, self.values, strict=True))
+
+    def __len__(self) -> int:
+        return len(self.timestamps)
+
+
+@dataclass
+class BatchResult:
+    """Graph outputs as streams, and per node ``"ran"`` or ``"cached"``."""
+
+    outputs: dict[str, Stream]
+    status: dict[str, str]
+    keys: dict[str, str]
+
+
+class BatchRunner:
+    """Runs a compiled graph over a whole clip.
+
+    Parameters
+    ----------
+    graph : CompiledGraph
+    run : RunContext, optional
+    profiler : Profiler, optional
+    cache : Cache, optional
+        Where outputs are looked up and stored; None disables caching.
+    strict : bool
+        Check every packet against its port type.
+    """
+
+    def __init__(self, graph: CompiledGraph, run: RunContext | None = None,
+                 profiler: Profiler | None = None, cache: Cache | None = None,
+                 strict: bool = False):
+        self.graph = graph
+        self.run_context = run or RunContext(mode="batch")
+        self.profiler = profiler or Profiler("batch")
+        self.cache = cache
+        self.strict = strict
+        self.instances: dict[str, Node] = instantiate(graph, self.run_context)
+        self.units = self._units()
+        self.keys: dict[str, str] = {}
+        self.unit_keys: list[str] = [self._unit_key(unit) for unit in self.units]
+
+    def _units(self) -> list[list[str]]:
+        """Groups of nodes to run together: single nodes, or a whole feedback loop."""
+        g = self.graph
+        order = {nid: i for i, nid in enumerate(g.nodes)}
+        cond = nx.condensation(g.full)
+        members = cond.graph["mapping"]
+        groups: dict[int, list[str]] = {}
+        for nid, comp in members.items():
+            groups.setdefault(comp, []).append(nid)
+        for comp in groups.values():
+            comp.sort(key=order.__getitem__)
+        ranked = nx.lexicographical_topological_sort(
+            cond, key=lambda c: (not g.nodes[groups[c][0]].cls.is_source, order[groups[c][0]]))
+        return [groups[c] for c in ranked]
+
+    def _descriptor(self, nid: str, members: set[str]) -> list:
+        cn = self.graph.nodes[nid]
+        inputs = []
+        for port, e in sorted(cn.inputs.items()):
+            src = ["loop", e.src] if e.src in members else self.keys[e.src]
+            inputs.append([port, src, e.src_port, e.back_edge, repr(e.initial)])
+        statics = {k: file_token(v) for k, v in sorted(cn.spec.static.items())}
+        return [cn.cls.type_name, code_hash(cn.cls), cn.cls.version,
+                cn.params.model_dump(mode="json"), statics, self.instances[nid].cache_token(),
+                inputs]
+
+    def _unit_key(self, unit: list[str]) -> str:
+        members = set(unit)
+        if self._is_loop(unit):
+            key = digest([__version__, [[nid, *self._descriptor(nid, members)] for nid in unit]])
+            for nid in unit:
+                self.keys[nid] = digest([key, nid])
+        else:
+            key = digest([__version__, self._descriptor(unit[0], members)])
+            self.keys[unit[0]] = key
+        return key
+
+    def _is_loop(self, unit: list[str]) -> bool:
+        nid = unit[0]
+        return (len(unit) > 1 or self.graph.full.has_edge(nid, nid)
+                or any(e.back_edge for e in self.graph.nodes[nid].inputs.values()))
+
+    def _cacheable(self, unit: list[str]) -> bool:
+        if self.cache is None:
+            return False
+        for nid in unit:
+            node = self.instances[nid]
+            if not node.cacheable or (isinstance(node, Source) and node.live):
+                return False
+        return True
+
+    def run(self) -> BatchResult:
+        """Run every node (or take it from the cache) and return the graph outputs."""
+        g = self.graph
+        consumers: dict[tuple[str, str], int] = {}
+        for e in g.edges:
+            consumers[(e.src, e.src_port)] = consumers.get((e.src, e.src_port), 0) + 1
+        keep = set(g.outputs.values())
+        streams: dict[tuple[str, str], Stream] = {}
+        status: dict[str, str] = {}
+        statics = StaticStore()
+        opened: list[Node] = []
+        all_ts: list[int] = []
+        try:
+            for unit, key in zip(self.units, self.unit_keys, strict=True):
+                cacheable = self._cacheable(unit)
+                produced = self.cache.get(key) if cacheable else None
+                if produced is not None:
+                    for nid in unit:
+                        status[nid] = "cached"
+                        self.profiler.node(nid, g.nodes[nid].cls.type_name).cached = True
+                else:
+                    for nid in unit:
+                        open_node(g, self.instances, statics, nid)
+                        opened.append(self.instances[nid])
+                        status[nid] = "ran"
+                    produced = self._execute(unit, streams, all_ts)
+                    if cacheable:
+                        self.cache.put(key, produced)
+                streams.update(produced)
+                if g.nodes[unit[0]].cls.is_source:
+                    all_ts = sorted(set(all_ts).union(*(s.timestamps for s in produced.values())))
+                for nid in unit:
+                    for e in g.nodes[nid].inputs.values():
+                        ref = (e.src, e.src_port)
+                        consumers[ref] -= 1
+                        if consumers[ref] == 0 and ref not in keep:
+                            streams.pop(ref, None)
+        finally:
+            close_nodes(opened)
+            self.profiler.finish()
+        outputs = {name: streams.get(ref, Stream()) for name, ref in g.outputs.items()}
+        return BatchResult(outputs, status, dict(self.keys))
+
+    def _execute(self, unit: list[str], streams: dict[tuple[str, str], Stream],
+                 all_ts: list[int]) -> dict[tuple[str, str], Stream]:
+        node = self.instances[unit[0]]
+        if isinstance(node, Source):
+            return self._run_source(node)
+        if self._is_loop(unit):
+            return self._run_loop(unit, streams, all_ts)
+        return self._run_whole(node, streams, all_ts)
+
+    def _run_source(self, node: Source) -> dict[tuple[str, str], Stream]:
+        ports = node.output_ports
+        out = {(node.id, p): Stream() for p in ports}
+        ticks = out[(node.id, "")] = Stream()
+        stats = self.profiler.node(node.id, node.type_name)
+        last = None
+        it = iter(node.packets())
+        while True:
+            t0 = time.perf_counter_ns()
+            try:
+                item = next(it)
+            except StopIteration:
+                break
+            except Exception as exc:
+                raise NodeFailed(node.id, node.type_name, last, exc) from exc
+            stats.add(time.perf_counter_ns() - t0)
+            ts, values = int(item[0]), item[1]
+            if last is not None and ts <= last:
+                raise NodeFailed(node.id, node.type_name, ts, ValueError(
+                    f"timestamp {ts} came after {last}; a source's timestamps must increase"))
+            last = ts
+            ticks.timestamps.append(ts)
+            ticks.values.append(None)
+            for port, value in values.items():
+                if port not in ports:
+                    raise NodeFailed(node.id, node.type_name, ts, KeyError(
+                        f"packets() yielded an undeclared output '{port}'"))
+                if value is not None:
+                    if self.strict or not out[(node.id, port)].timestamps:
+                        check_output(self.graph, node, port, value, ts)
+                    out[(node.id, port)].timestamps.append(ts)
+                    out[(node.id, port)].values.append(value)
+        return out
+
+    def _run_whole(self, node: Node, streams: dict[tuple[str, str], Stream],
+                   all_ts: list[int]) -> dict[tuple[str, str], Stream]:
+        cn = self.graph.nodes[node.id]
+        required = [(p, e) for p, e in cn.inputs.items() if not cn.cls.input_ports[p].optional]
+        optional = [(p, e) for p, e in cn.inputs.items() if cn.cls.input_ports[p].optional]
+        if required:
+            sets = [set(streams[(e.src, e.src_port)].timestamps) for _, e in required]
+            timestamps = sorted(set.intersection(*sets))
+        elif optional:
+            timestamps = sorted(set().union(*(streams[(e.src, e.src_port)].timestamps
+                                              for _, e in optional)))
+        else:
+            timestamps = list(all_ts)
+        inputs: dict[str, list[Any]] = {}
+        for port, e in cn.inputs.items():
+            lookup = streams[(e.src, e.src_port)].by_timestamp()
+            inputs[port] = [lookup.get(t) for t in timestamps]
+        for port, decl in cn.cls.input_ports.items():
+            if port not in inputs and decl.optional:
+                inputs[port] = [None] * len(timestamps)
+        stats = self.profiler.node(node.id, node.type_name)
+        if cn.cls.overrides_batch():
+            t0 = time.perf_counter_ns()
+            try:
+                result = node.process_batch(timestamps, inputs)
+            except Exception as exc:
+                raise NodeFailed(node.id, node.type_name, None, exc) from exc
+            stats.add(time.perf_counter_ns() - t0, frames=len(timestamps))
+            stats.vectorised = True
+            for port, values in result.items():
+                if port not in cn.cls.output_ports or len(values) != len(timestamps):
+                    raise NodeFailed(node.id, node.type_name, None, ValueError(
+                        f"process_batch() returned '{port}' with {len(values)} values for "
+                        f"{len(timestamps)} timestamps (or an undeclared port)"))
+        else:
+            result = {p: [None] * len(timestamps) for p in cn.cls.output_ports}
+            clock = time.perf_counter_ns
+            for i, ts in enumerate(timestamps):
+                t0 = clock()
+                try:
+                    out = node.process(ts, **{p: v[i] for p, v in inputs.items()})
+                except Exception as exc:
+                    raise NodeFailed(node.id, node.type_name, ts, exc) from exc
+                stats.add(clock() - t0)
+                if out:
+                    if not isinstance(out, dict) or not set(out) <= set(result):
+                        raise NodeFailed(node.id, node.type_name, ts, TypeError(
+                            "process() must return a dict of declared output ports or None"))
+                    for port, value in out.items():
+                        result[port][i] = value
+        produced = {}
+        for port, values in result.items():
+            stream = Stream()
+            for ts, value in zip(timestamps, values, strict=True):
+                if value is not None:
+                    if self.strict or not stream.timestamps:
+                        check_output(self.graph, node, port, value, ts)
+                    stream.timestamps.append(ts)
+                    stream.values.append(value)
+            produced[(node.id, port)] = stream
+        for port in cn.cls.output_ports:
+            produced.setdefault((node.id, port), Stream())
+        return produced
+
+    def _run_loop(self, unit: list[str], streams: dict[tuple[str, str], Stream],
+                  all_ts: list[int]) -> dict[tuple[str, str], Stream]:
+        g = self.graph
+        slots = slot_map(g)
+        stepper = Stepper(g, self.instances, unit, slots, self.profiler, self.strict)
+        members = set(unit)
+        external = {(e.src, e.src_port) for nid in unit for e in g.nodes[nid].inputs.values()
+                    if e.src not in members}
+        lookups = {ref: (slots[ref], streams[ref].by_timestamp()) for ref in external}
+        own = [(nid, p) for nid in unit for p in g.nodes[nid].cls.output_ports]
+        produced = {ref: Stream() for ref in own}
+        n_slots = len(slots)
+        for ts in all_ts:
+            values: list[Any] = [None] * n_slots
+            for slot, lookup in lookups.values():
+                values[slot] = lookup.get(ts)
+            stepper.step(ts, values)
+            for ref in own:
+                value = values[slots[ref]]
+                if value is not None:
+                    produced[ref].timestamps.append(ts)
+                    produced[ref].values.append(value)
+        return produced

@@ -1,0 +1,195 @@
+"""Running a graph into an output folder, and many clips through one graph.
+
+:func:`run_graph` is what ``nodeflow run`` does: open the folder, run in
+streaming or batch mode with a progress bar, and always write
+``manifest.json`` (also after a node error or Ctrl-C, with what was written
+until then). :func:`run_many` runs one graph per set of inputs (one per
+clip), each in its own folder; a failing clip is reported and the others
+still run.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from nodeflow.batch import BatchResult, BatchRunner
+from nodeflow.cache import Cache
+from nodeflow.errors import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_PARTIAL,
+    GraphInvalid,
+    NodeflowError,
+)
+from nodeflow.graph import load_graph
+from nodeflow.manifest import build_manifest, now, write_manifest
+from nodeflow.node import RunContext
+from nodeflow.profile import Profiler
+from nodeflow.registry import REGISTRY, Registry
+from nodeflow.stream import StreamRunner
+from nodeflow.validate import CompiledGraph
+
+
+@dataclass
+class RunOutcome:
+    """How one run ended."""
+
+    status: str
+    exit_code: int
+    out_dir: Path
+    error: str | None = None
+    profiler: Profiler | None = None
+    batch: BatchResult | None = None
+    written: list[Path] = field(default_factory=list)
+    timestamps: int = 0
+
+
+def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
+              cache: Cache | None = None, progress: bool | None = None,
+              strict: bool = False, profile_json: bool = False) -> RunOutcome:
+    """Run ``graph`` into ``out_dir`` and write its manifest.
+
+    Parameters
+    ----------
+    graph : CompiledGraph
+    out_dir : str or Path
+        Created if missing; receives the nodes' files, ``manifest.json`` and,
+        with ``profile_json``, ``profile.json``.
+    mode : {"stream", "batch"}
+    cache : Cache, optional
+        Batch mode only.
+    progress : bool or None
+        Show a progress bar; None shows it when stderr is a terminal.
+    strict : bool
+        Check every packet against its port type.
+    profile_json : bool
+        Also write the profile as ``profile.json``.
+
+    Returns
+    -------
+    RunOutcome
+        ``status`` is ``"ok"``, ``"failed"`` or ``"interrupted"``; errors are
+        caught and described, never raised.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    run = RunContext(out_dir, mode)
+    profiler = Profiler(mode)
+    started = now()
+    outcome = RunOutcome("ok", EXIT_OK, out_dir, profiler=profiler, written=run.written)
+    cache_status = None
+    try:
+        if mode == "stream":
+            runner = StreamRunner(graph, run, profiler, strict)
+            bar = tqdm(total=runner.total(), unit="frame", desc=graph.spec.name,
+                       disable=None if progress is None else not progress, leave=False)
+            frames = runner.run()
+            try:
+                for _ in frames:
+                    bar.update()
+            finally:
+                frames.close()
+                bar.close()
+                outcome.timestamps = runner.timestamps_done
+        else:
+            batch_runner = BatchRunner(graph, run, profiler, cache, strict)
+            outcome.batch = batch_runner.run()
+            cache_status = outcome.batch.status
+    except KeyboardInterrupt:
+        outcome.status, outcome.exit_code = "interrupted", EXIT_INTERRUPTED
+        outcome.error = "interrupted (Ctrl-C); outputs written so far are kept"
+    except NodeflowError as exc:
+        outcome.status, outcome.exit_code, outcome.error = "failed", exc.exit_code, str(exc)
+    finally:
+        profiler.finish()
+        summary = profiler.summary()
+        if profile_json:
+            (out_dir / "profile.json").write_text(json.dumps(summary, indent=2))
+        write_manifest(out_dir / "manifest.json", build_manifest(
+            graph, mode, started, outcome.status, outcome.error, summary, run.written,
+            cache_status, out_dir))
+    return outcome
+
+
+def expand_over(text: str) -> tuple[str, list[str]]:
+    """``name=a,b,glob*`` → ``("name", [a, b, matches of glob*...])``."""
+    name, sep, values = text.partition("=")
+    if not sep or not name:
+        raise ValueError(f"--over wants NAME=VALUE[,VALUE...], got '{text}'")
+    items: list[str] = []
+    for part in filter(None, values.split(",")):
+        matches = sorted(glob.glob(part)) if glob.has_magic(part) else [part]
+        if not matches:
+            raise ValueError(f"--over {name}: no file matches '{part}'")
+        items.extend(matches)
+    return name.strip(), items
+
+
+def _clip_names(values: list[str]) -> list[str]:
+    names: list[str] = []
+    for value in values:
+        base = Path(str(value)).stem or "clip"
+        name, n = base, 2
+        while name in names:
+            name, n = f"{base}-{n}", n + 1
+        names.append(name)
+    return names
+
+
+@dataclass
+class ClipOutcome:
+    """How one clip of a many-clip run ended."""
+
+    name: str
+    value: Any
+    status: str
+    exit_code: int
+    out_dir: Path
+    error: str | None = None
+
+
+def run_many(path: str | Path, over_name: str, values: list[Any], out_root: str | Path,
+             inputs: dict[str, Any] | None = None, overrides: list[str] | None = None,
+             mode: str = "batch", cache: Cache | None = None, progress: bool | None = None,
+             registry: Registry = REGISTRY) -> tuple[list[ClipOutcome], int]:
+    """Run the graph once per value of input ``over_name``, each into its own folder.
+
+    Returns the outcomes and the exit code: 0 when all succeeded, 3 when some
+    failed (the others keep their outputs), or the shared code when all failed
+    the same way. ``batch.json`` in ``out_root`` lists every clip.
+    """
+    out_root = Path(out_root)
+    results: list[ClipOutcome] = []
+    for name, value in zip(_clip_names([str(v) for v in values]), values, strict=True):
+        out_dir = out_root / name
+        clip_inputs = dict(inputs or {}) | {over_name: value}
+        try:
+            graph = load_graph(path, clip_inputs, overrides, out_dir, registry)
+        except GraphInvalid as exc:
+            results.append(ClipOutcome(name, value, "invalid", exc.exit_code, out_dir, str(exc)))
+            continue
+        outcome = run_graph(graph, out_dir, mode, cache, progress)
+        results.append(ClipOutcome(name, value, outcome.status, outcome.exit_code, out_dir,
+                                   outcome.error))
+        if outcome.status == "interrupted":
+            break
+    out_root.mkdir(parents=True, exist_ok=True)
+    (out_root / "batch.json").write_text(json.dumps(
+        [{"clip": r.name, "input": str(r.value), "status": r.status, "error": r.error,
+          "out_dir": str(r.out_dir)} for r in results], indent=2))
+    failed = [r for r in results if r.status != "ok"]
+    if not failed:
+        code = EXIT_OK
+    elif any(r.status == "interrupted" for r in failed):
+        code = EXIT_INTERRUPTED
+    elif len(failed) < len(results) or len({r.exit_code for r in failed}) > 1:
+        code = EXIT_PARTIAL
+    else:
+        code = failed[0].exit_code
+    return results, code

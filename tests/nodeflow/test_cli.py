@@ -1,0 +1,119 @@
+"""The nodeflow command: exit codes and messages, never tracebacks."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+
+import pytest
+
+from nodeflow import REGISTRY
+from nodeflow.cli import main
+
+from .conftest import Counted, FailAt
+
+GOOD = """
+    name: tiny
+    nodes:
+      src: {type: Counter, params: {count: 5}}
+      a: {type: Affine, inputs: {x: src.value}}
+      csv: {type: CsvWriter, inputs: {x: a.y}}
+"""
+
+
+@pytest.fixture
+def graph_file(tmp_path):
+    def make(text: str = GOOD):
+        path = tmp_path / "g.yaml"
+        path.write_text(textwrap.dedent(text))
+        return path
+
+    return make
+
+
+def test_validate_ok_and_invalid(graph_file, capsys):
+    assert main(["validate", str(graph_file())]) == 0
+    assert "ok (3 nodes, 2 edges, 1 source)" in capsys.readouterr().out
+    bad = graph_file(GOOD.replace("Affine", "Afine"))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown node type 'Afine'" in err and "did you mean 'Affine'" in err
+    assert "Traceback" not in err
+
+
+def test_validate_missing_file(tmp_path, capsys):
+    assert main(["validate", str(tmp_path / "nope.yaml")]) == 2
+    assert "cannot read graph file" in capsys.readouterr().err
+
+
+def test_run_stream_and_batch_with_cache(graph_file, tmp_path, capsys):
+    path = graph_file()
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out), "--profile", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "mean ms" in text and "manifest:" in text
+    assert (out / "profile.json").is_file() and (out / "values.csv").is_file()
+    cache = tmp_path / "cache"
+    args = ["run", str(path), "-o", str(out), "--mode", "batch", "--cache-dir", str(cache)]
+    assert main(args) == 0
+    assert "3 nodes ran, 0 from cache" in capsys.readouterr().out
+    assert main([*args, "-s", "a.gain=3"]) == 0
+    assert "2 nodes ran, 1 from cache (src)" in capsys.readouterr().out
+
+
+def test_run_failing_node_message_and_exit_code(graph_file, tmp_path, capsys):
+    REGISTRY.register(FailAt)
+    path = graph_file(GOOD.replace("type: Affine", "type: FailAt, params: {at: 2}"))
+    assert main(["run", str(path), "-o", str(tmp_path / "o"), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "node 'a' (FailAt) failed at timestamp 2: ValueError: bad packet at 2" in err
+    assert "Traceback" not in err
+
+
+def test_run_over_many_values(graph_file, tmp_path, capsys):
+    REGISTRY.register(FailAt)
+    path = graph_file("""
+        inputs: {at: 100}
+        nodes:
+          src: {type: Counter, params: {count: 5}}
+          a: {type: FailAt, params: {at: "${at}"}, inputs: {x: src.value}}
+    """)
+    code = main(["run", str(path), "-o", str(tmp_path / "many"), "--over", "at=100,2", "--no-progress"])
+    assert code == 3
+    out = capsys.readouterr().out
+    assert "1 of 2 clips succeeded" in out and "timestamp 2" in out
+
+
+def test_type_swap_from_the_command_line(graph_file, tmp_path):
+    REGISTRY.register(Counted)
+    path = graph_file()
+    assert main(["run", str(path), "-o", str(tmp_path / "o"), "-s", "a.type=Counted",
+                 "--no-progress"]) == 0
+    manifest = json.loads((tmp_path / "o" / "manifest.json").read_text())
+    assert manifest["graph"]["nodes"]["a"]["type"] == "Counted"
+    assert manifest["overrides"] == ["a.type=Counted"]
+
+
+def test_bad_input_flag(graph_file, capsys):
+    assert main(["run", str(graph_file()), "-i", "novalue"]) == 2
+    assert "-i wants NAME=VALUE" in capsys.readouterr().err
+
+
+def test_nodes_lists_types_ports_and_params(capsys):
+    assert main(["nodes", "Counter", "Affine"]) == 0
+    text = capsys.readouterr().out
+    assert "Counter  (source" in text and "value: (N) float64" in text
+    assert "count: integer = 100 [>= 0] — number of packets" in text
+    assert main(["nodes", "--format", "json"]) == 0
+    names = {n["type"] for n in json.loads(capsys.readouterr().out)}
+    assert {"Counter", "Affine", "Add", "CsvWriter"} <= names
+    assert main(["nodes", "Countr"]) == 2
+    assert "did you mean 'Counter'" in capsys.readouterr().err
+
+
+def test_graph_drawing(graph_file, capsys):
+    assert main(["graph", str(graph_file()), "--format", "dot"]) == 0
+    dot = capsys.readouterr().out
+    assert dot.startswith('digraph "tiny"') and '"src" -> "a"' in dot
+    assert main(["graph", str(graph_file()), "--format", "mermaid"]) == 0
+    assert "src -- \"value → x\" --> a" in capsys.readouterr().out
