@@ -16,7 +16,7 @@ from pathlib import Path
 from nodeflow import __version__
 from nodeflow.cache import Cache, default_cache_dir
 from nodeflow.describe import describe_all, describe_text
-from nodeflow.draw import to_dot, to_mermaid
+from nodeflow.draw import to_dot, to_mermaid, to_png
 from nodeflow.errors import (
     EXIT_INTERRUPTED,
     EXIT_INVALID,
@@ -83,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
 
     draw = sub.add_parser("graph", help="draw a graph as DOT or Mermaid")
     _add_graph_args(draw)
-    draw.add_argument("--format", choices=("dot", "mermaid"), default="dot")
+    draw.add_argument("--format", choices=("dot", "mermaid", "png"), default="dot")
     draw.add_argument("-o", "--out", type=Path, help="write to this file instead of stdout")
 
     schema = sub.add_parser("schema", help="JSON Schema of graph files, for editors")
@@ -161,7 +161,13 @@ def _cmd_nodes(args: argparse.Namespace) -> int:
 
 def _cmd_graph(args: argparse.Namespace) -> int:
     graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set)
-    _emit(to_dot(graph) if args.format == "dot" else to_mermaid(graph), args.out)
+    if args.format == "png":
+        if args.out is None:
+            raise UsageError("--format png needs -o FILE.png")
+        to_png(graph, str(args.out))
+        print(f"wrote {args.out}", file=sys.stderr)
+    else:
+        _emit(to_dot(graph) if args.format == "dot" else to_mermaid(graph), args.out)
     return EXIT_OK
 
 

@@ -50,3 +50,51 @@ def to_mermaid(graph: CompiledGraph) -> str:
         lines.append(f'  {oid}(["{name}"])')
         lines.append(f'  {_mermaid_id(nid)} -- "{port}" --> {oid}')
     return "\n".join(lines) + "\n"
+
+
+def to_png(graph: CompiledGraph, path: str, dpi: int = 130) -> None:
+    """Render the graph left to right with matplotlib (sources blue, back edges dashed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import networkx as nx
+
+    layers = list(nx.topological_generations(graph.dag))
+    pos = {}
+    for x, layer in enumerate(layers):
+        for y, nid in enumerate(sorted(layer, key=list(graph.nodes).index)):
+            pos[nid] = (x * 2.6, -(y - (len(layer) - 1) / 2) * 1.3)
+    width = max(6.0, 2.4 * len(layers))
+    height = max(2.5, 1.2 * max(len(layer) for layer in layers) + 1)
+    fig, ax = plt.subplots(figsize=(width, height))
+    for e in graph.edges:
+        (x0, y0), (x1, y1) = pos[e.src], pos[e.dst]
+        if e.back_edge:
+            style = dict(arrowstyle="-|>", linestyle="--", color="#b45309",
+                         connectionstyle="arc3,rad=-0.9" if e.src == e.dst else "arc3,rad=-0.35")
+            if e.src == e.dst:
+                x1, y1 = x1 + 0.4, y1
+                x0, y0 = x0 - 0.4, y0
+            ax.annotate("", (x1, y1 + 0.25), (x0, y0 + 0.25), arrowprops=style)
+            ax.text((x0 + x1) / 2, max(y0, y1) + 0.75, f"{e.src_port} → {e.dst_port} (prev)",
+                    ha="center", fontsize=7, color="#b45309")
+        else:
+            ax.annotate("", (x1 - 0.9, y1), (x0 + 0.9, y0),
+                        arrowprops=dict(arrowstyle="-|>", color="#475569"))
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2 + 0.08, f"{e.src_port} → {e.dst_port}",
+                    ha="center", fontsize=7, color="#334155")
+    for nid, (x, y) in pos.items():
+        cn = graph.nodes[nid]
+        face = "#dbeafe" if cn.cls.is_source else "#f1f5f9"
+        ax.text(x, y, f"{nid}\n{cn.cls.type_name}", ha="center", va="center", fontsize=9,
+                bbox=dict(boxstyle="round,pad=0.5", facecolor=face, edgecolor="#64748b"))
+    xs = [p[0] for p in pos.values()]
+    ys = [p[1] for p in pos.values()]
+    ax.set_xlim(min(xs) - 1.3, max(xs) + 1.3)
+    ax.set_ylim(min(ys) - 1.0, max(ys) + 1.4)
+    ax.set_axis_off()
+    ax.set_title(graph.spec.name, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)

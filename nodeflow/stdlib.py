@@ -103,6 +103,19 @@ class Add(Node):
         return {"out": a if b is None else a + b}
 
 
+class Identity(Node):
+    """Pass ``x`` through unchanged (a tee point, or a trivial node for benchmarks)."""
+
+    x = Input()
+    y = Output()
+
+    def process(self, timestamp: int, x: Any) -> dict[str, Any]:
+        return {"y": x}
+
+    def process_batch(self, timestamps: list[int], inputs: dict[str, list]) -> dict[str, list]:
+        return {"y": list(inputs["x"])}
+
+
 class Sleep(Node):
     """Pass ``x`` through after sleeping: a stand-in for a slow node."""
 
