@@ -91,7 +91,7 @@ def test_ctrl_c_ends_cleanly_and_keeps_outputs(write, tmp_path):
     while time.time() < deadline and (not rows.exists() or rows.stat().st_size < 200):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=30)
+    _, stderr = proc.communicate(timeout=30)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted" in stderr
     manifest = json.loads((out / "manifest.json").read_text())
