@@ -48,6 +48,18 @@ class Stream:
         return len(self.timestamps)
 
 
+def _held(stream: Stream, timestamps: list[int], initial: Any) -> list[Any]:
+    """Per timestamp, the stream's latest value at or before it (``initial`` before any)."""
+    held, value, j = [], initial, 0
+    n = len(stream.timestamps)
+    for t in timestamps:
+        while j < n and stream.timestamps[j] <= t:
+            value = stream.values[j]
+            j += 1
+        held.append(value)
+    return held
+
+
 @dataclass
 class BatchResult:
     """Graph outputs as streams, and per node ``"ran"`` or ``"cached"``."""
@@ -104,7 +116,7 @@ class BatchRunner:
         inputs = []
         for port, e in sorted(cn.inputs.items()):
             src = ["loop", e.src] if e.src in members else self.keys[e.src]
-            inputs.append([port, src, e.src_port, e.back_edge, repr(e.initial)])
+            inputs.append([port, src, e.src_port, e.back_edge, e.latest, repr(e.initial)])
         statics = {k: file_token(v) for k, v in sorted(cn.spec.static.items())}
         return [cn.cls.type_name, code_hash(cn.cls), cn.cls.version,
                 cn.params.model_dump(mode="json"), statics, self.instances[nid].cache_token(),
@@ -224,8 +236,9 @@ class BatchRunner:
     def _run_whole(self, node: Node, streams: dict[tuple[str, str], Stream],
                    all_ts: list[int]) -> dict[tuple[str, str], Stream]:
         cn = self.graph.nodes[node.id]
-        required = [(p, e) for p, e in cn.inputs.items() if not cn.cls.input_ports[p].optional]
-        optional = [(p, e) for p, e in cn.inputs.items() if cn.cls.input_ports[p].optional]
+        now = {p: e for p, e in cn.inputs.items() if not e.latest}
+        required = [(p, e) for p, e in now.items() if not cn.cls.input_ports[p].optional]
+        optional = [(p, e) for p, e in now.items() if cn.cls.input_ports[p].optional]
         if required:
             sets = [set(streams[(e.src, e.src_port)].timestamps) for _, e in required]
             timestamps = sorted(set.intersection(*sets))
@@ -235,9 +248,18 @@ class BatchRunner:
         else:
             timestamps = list(all_ts)
         inputs: dict[str, list[Any]] = {}
-        for port, e in cn.inputs.items():
+        for port, e in now.items():
             lookup = streams[(e.src, e.src_port)].by_timestamp()
             inputs[port] = [lookup.get(t) for t in timestamps]
+        for port, e in cn.inputs.items():
+            if e.latest:
+                inputs[port] = _held(streams[(e.src, e.src_port)], timestamps, e.initial)
+        keep = [i for i, _ in enumerate(timestamps)
+                if all(inputs[p][i] is not None for p, e in cn.inputs.items()
+                       if e.latest and not cn.cls.input_ports[p].optional)]
+        if len(keep) < len(timestamps):
+            timestamps = [timestamps[i] for i in keep]
+            inputs = {p: [v[i] for i in keep] for p, v in inputs.items()}
         for port, decl in cn.cls.input_ports.items():
             if port not in inputs and decl.optional:
                 inputs[port] = [None] * len(timestamps)

@@ -5,7 +5,10 @@ with the trigger rule of the whole framework: a node runs when every required
 input has a packet at that timestamp (and, if it has only optional inputs, at
 least one of them does; a node without forward inputs runs at every
 timestamp). A back-edge input receives the latest packet its upstream emitted
-at an earlier timestamp, or the edge's ``initial`` value before the first one.
+at an earlier timestamp, or the edge's ``initial`` value before the first one;
+a latest input the upstream's packet at this timestamp or, if none, its latest
+earlier one (a required latest input without any value yet holds the node
+back). Neither kind triggers a node.
 Streaming runs the stepper over all nodes; batch mode runs it over feedback
 loops, so both modes share one definition of what a node sees.
 """
@@ -93,6 +96,7 @@ class _Plan:
     required: list[tuple[str, int]]
     optional: list[tuple[str, int]]
     back: list[tuple[str, int]]
+    latest: list[tuple[str, int, int, bool]]
     outputs: dict[str, int]
     unconnected: list[str]
     unchecked: set[str] = field(default_factory=set)
@@ -129,13 +133,21 @@ class Stepper:
         self.strict = strict
         self.back_edges: list[Edge] = []
         self._back_src: list[int] = []
+        self.latest_edges: list[Edge] = []
+        self._latest_src: list[int] = []
         self.plans: list[_Plan] = []
         for nid in node_ids:
             cn = graph.nodes[nid]
             node = instances[nid]
-            required, optional, back = [], [], []
+            required, optional, back, latest = [], [], [], []
             for port, edge in cn.inputs.items():
-                if edge.back_edge:
+                if edge.latest:
+                    slot = slots[(edge.src, edge.src_port)]
+                    latest.append((port, slot, len(self.latest_edges),
+                                   cn.cls.input_ports[port].optional))
+                    self.latest_edges.append(edge)
+                    self._latest_src.append(slot)
+                elif edge.back_edge:
                     back.append((port, len(self.back_edges)))
                     self.back_edges.append(edge)
                     self._back_src.append(slots[(edge.src, edge.src_port)])
@@ -149,15 +161,17 @@ class Stepper:
             outputs = {port: slots[(nid, port)] for port in cn.cls.output_ports}
             self.plans.append(_Plan(
                 node, profiler.node(nid, cn.cls.type_name), required,
-                [o for o in optional if o[1] >= 0], back, outputs,
+                [o for o in optional if o[1] >= 0], back, latest, outputs,
                 [o[0] for o in optional if o[1] < 0], set(outputs),
             ))
         self.prev: list[Any] = []
+        self.held: list[Any] = []
         self.reset()
 
     def reset(self) -> None:
-        """Back edges deliver their initial values again."""
+        """Back edges and latest inputs deliver their initial values again."""
         self.prev = [e.initial for e in self.back_edges]
+        self.held = [e.initial for e in self.latest_edges]
 
     def step(self, timestamp: int, values: list[Any]) -> None:
         """Run the nodes for ``timestamp``, reading and writing ``values`` in place."""
@@ -181,6 +195,16 @@ class Stepper:
                     kwargs[name] = value
                 if not present:
                     continue
+            for name, slot, index, optional in plan.latest:
+                value = values[slot]
+                if value is None:
+                    value = self.held[index]
+                    if value is None and not optional:
+                        runnable = False
+                        break
+                kwargs[name] = value
+            if not runnable:
+                continue
             for name in plan.unconnected:
                 kwargs[name] = None
             for name, index in plan.back:
@@ -198,6 +222,10 @@ class Stepper:
             value = values[slot]
             if value is not None:
                 self.prev[index] = value
+        for index, slot in enumerate(self._latest_src):
+            value = values[slot]
+            if value is not None:
+                self.held[index] = value
 
     def _store(self, plan: _Plan, result: Any, timestamp: int, values: list[Any]) -> None:
         node = plan.node

@@ -13,7 +13,7 @@ from typing import Any
 from nodeflow.registry import Registry
 from nodeflow.validate import FlowSpec
 
-REF_PATTERN = r"^[A-Za-z_][A-Za-z0-9_/-]*\.[A-Za-z_][A-Za-z0-9_]*(@prev)?$"
+REF_PATTERN = r"^[A-Za-z_][A-Za-z0-9_/-]*\.[A-Za-z_][A-Za-z0-9_]*(@prev|@latest)?$"
 VAR_STRING = {"type": "string", "pattern": r"\$\{[^}]+\}"}
 
 
@@ -24,7 +24,8 @@ def _ref_schema(description: str) -> dict[str, Any]:
             {"type": "string", "pattern": REF_PATTERN},
             {"type": "object", "additionalProperties": False, "required": ["from"],
              "properties": {"from": {"type": "string", "pattern": REF_PATTERN},
-                            "back_edge": {"type": "boolean"}, "initial": {}}},
+                            "back_edge": {"type": "boolean"}, "latest": {"type": "boolean"},
+                            "initial": {}}},
         ],
     }
 

@@ -47,12 +47,14 @@ TOP_KEYS = ("name", "description", "inputs", "vars", "stream_inputs", "nodes", "
 NODE_KEYS = ("type", "params", "inputs", "static", "flow", "description")
 INCLUDE_KEYS = ("include", "with", "inputs", "description")
 INPUT_DECL_KEYS = ("default", "description", "required")
-REF_KEYS = ("from", "back_edge", "initial")
+REF_KEYS = ("from", "back_edge", "latest", "initial")
 STREAM_INPUTS_NODE = "inputs"
 CLI = "<command line>"
 
 _ID = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
-_REF = re.compile(r"^(?P<node>[A-Za-z_][A-Za-z0-9_/-]*)\.(?P<port>[A-Za-z_][A-Za-z0-9_]*)(?P<prev>@prev)?$")
+_REF = re.compile(
+    r"^(?P<node>[A-Za-z_][A-Za-z0-9_/-]*)\.(?P<port>[A-Za-z_][A-Za-z0-9_]*)(?P<mode>@prev|@latest)?$"
+)
 _VAR = re.compile(r"\$\{([^}]*)\}")
 
 
@@ -66,9 +68,13 @@ class Ref:
         Upstream node id (flattened, e.g. ``sub/lk``) and its output port.
     back_edge : bool
         Whether the packet comes from the previous timestamp (feedback).
+    latest : bool
+        Whether the input holds the upstream's latest packet (at this
+        timestamp or earlier), for values that change rarely such as a mesh
+        built on the first frame. It does not trigger the node.
     initial : Any
-        The value a back edge delivers before the upstream has emitted
-        anything (the first frame); ``None`` unless given.
+        The value a back edge or latest input delivers before the upstream
+        has emitted anything (the first frame); ``None`` unless given.
     location : Location
         Where it was written.
     """
@@ -78,9 +84,11 @@ class Ref:
     back_edge: bool = False
     initial: Any = None
     location: Location = field(default_factory=lambda: Location(CLI))
+    latest: bool = False
 
     def text(self) -> str:
-        return f"{self.node}.{self.port}" + ("@prev" if self.back_edge else "")
+        mode = "@prev" if self.back_edge else "@latest" if self.latest else ""
+        return f"{self.node}.{self.port}{mode}"
 
 
 @dataclass
@@ -397,21 +405,27 @@ class _Builder:
         node: str | None,
         what: str,
     ) -> Ref | None:
-        back_edge, initial = False, None
+        back_edge, latest, initial = False, False, None
         if isinstance(value, dict):
             for key in value:
                 if key not in REF_KEYS:
                     self.problem(loc, f"unknown key '{key}'", node=node, field=what,
                                  hint=suggest(key, REF_KEYS))
             back_edge = bool(value.get("back_edge", False))
+            latest = bool(value.get("latest", False))
             initial = value.get("initial")
             value = value.get("from")
         if not isinstance(value, str) or not _REF.match(value):
             self.problem(loc, f"{value!r} is not a reference", node=node, field=what,
-                         hint="write 'node.port', or 'node.port@prev' for the previous timestamp")
+                         hint="write 'node.port', 'node.port@prev' (previous timestamp) "
+                         "or 'node.port@latest' (latest packet)")
             return None
         m = _REF.match(value)
-        back_edge = back_edge or bool(m["prev"])
+        back_edge = back_edge or m["mode"] == "@prev"
+        latest = latest or m["mode"] == "@latest"
+        if back_edge and latest:
+            self.problem(loc, "an input is either a back edge (@prev) or latest (@latest), not both",
+                         node=node, field=what)
         if m["node"] == STREAM_INPUTS_NODE:
             outer = stream_refs.get(m["port"])
             if outer is None:
@@ -423,8 +437,9 @@ class _Builder:
                                  node=node, field=what)
                 return None
             return Ref(outer.node, outer.port, back_edge or outer.back_edge,
-                       initial if initial is not None else outer.initial, loc)
-        return Ref(prefix + m["node"], m["port"], back_edge, initial, loc)
+                       initial if initial is not None else outer.initial, loc,
+                       latest or outer.latest)
+        return Ref(prefix + m["node"], m["port"], back_edge, initial, loc, latest)
 
     def resolve_aliases(self) -> None:
         """Point references to an include's outputs at the node inside it."""
@@ -434,7 +449,8 @@ class _Builder:
                 return ref
             target = resolve(target)
             return Ref(target.node, target.port, ref.back_edge or target.back_edge,
-                       ref.initial if ref.initial is not None else target.initial, ref.location)
+                       ref.initial if ref.initial is not None else target.initial, ref.location,
+                       ref.latest or target.latest)
         for spec in self.spec.nodes.values():
             spec.inputs = {port: resolve(ref) for port, ref in spec.inputs.items()}
         self.spec.outputs = {name: resolve(ref) for name, ref in self.spec.outputs.items()}

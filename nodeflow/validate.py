@@ -48,6 +48,7 @@ class Edge:
     dst_port: str
     back_edge: bool = False
     initial: Any = None
+    latest: bool = False
 
 
 @dataclass
@@ -237,11 +238,11 @@ def compile_graph(spec: GraphSpec, registry: Registry = REGISTRY) -> CompiledGra
             initial, reason = _initial_value(ref, in_type)
             if reason:
                 problems.append(Problem(ref.location, reason, node=node_id, field=what))
-            if ref.initial is not None and not ref.back_edge:
-                problems.append(Problem(ref.location, "'initial' applies to back edges only",
-                                        node=node_id, field=what,
-                                        hint="add back_edge: true, or write node.port@prev"))
-            edge = Edge(ref.node, ref.port, node_id, port, ref.back_edge, initial)
+            if ref.initial is not None and not (ref.back_edge or ref.latest):
+                problems.append(Problem(ref.location, "'initial' applies to back edges and latest "
+                                        "inputs only", node=node_id, field=what,
+                                        hint="add back_edge: true or latest: true"))
+            edge = Edge(ref.node, ref.port, node_id, port, ref.back_edge, initial, ref.latest)
             edges.append(edge)
             if node_id in nodes:
                 nodes[node_id].inputs[port] = edge

@@ -109,7 +109,18 @@ class BadOutput(Node):
         return {"y": x.astype(np.float32)}
 
 
-TEST_NODES = [Ticks, Counted, FailAt, Points, Mesh3, Stateful, BadOutput]
+class Sum2(Node):
+    """a + b, both required."""
+
+    a = Input(Array((...,), "float64"))
+    b = Input(Array((...,), "float64"))
+    out = Output(Array((...,), "float64"))
+
+    def process(self, timestamp, a, b):
+        return {"out": a + b}
+
+
+TEST_NODES = [Sum2, Ticks, Counted, FailAt, Points, Mesh3, Stateful, BadOutput]
 
 
 @pytest.fixture

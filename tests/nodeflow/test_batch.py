@@ -24,7 +24,13 @@ MIXED = """
         inputs: {a: scale.y, b: {from: loop2.out, back_edge: true, initial: [1.0]}}
       loop2: {type: Add, inputs: {a: acc.out, b: b.value}}
       state: {type: Stateful, inputs: {x: both.out}}
+      held: {type: Add, inputs: {a: a.value, b: sparse.y@latest}}
+      waits: {type: Sum2, inputs: {a: a.value, b: sparse.y@latest}}
+      inloop: {type: Add, inputs: {a: loop2.out, b: {from: b.value, latest: true, initial: [0.5]}}}
     outputs:
+      held: held.out
+      waits: waits.out
+      inloop: inloop.out
       scale: scale.y
       sparse: sparse.y
       both: both.out

@@ -134,5 +134,5 @@ def test_back_edge_initial_must_fit_the_port(load, write):
           src: {type: Counter}
           a: {type: Affine, inputs: {x: {from: src.value, initial: [1.0]}}}
     """, "forward.yaml")
-    with pytest.raises(GraphInvalid, match="'initial' applies to back edges only"):
+    with pytest.raises(GraphInvalid, match="'initial' applies to back edges and latest"):
         load(forward)

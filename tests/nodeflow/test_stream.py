@@ -137,3 +137,25 @@ def test_values_match_numpy(load, write):
     """)
     ys = np.stack([out["y"] for _, out in StreamRunner(load(path)).run()])
     np.testing.assert_array_equal(ys, np.arange(4)[:, None].repeat(3, 1) * 3.0 - 1)
+
+
+LATEST = """
+    nodes:
+      src: {type: Counter, params: {count: 9}}
+      rare: {type: Every, params: {k: 4}, inputs: {x: src.value}}
+      late: {type: Ticks, params: {timestamps: [2, 6]}}
+      held: {type: Add, inputs: {a: src.value, b: rare.y@latest}}
+      waits: {type: Sum2, inputs: {a: src.value, b: late.value@latest}}
+      init: {type: Add, inputs: {a: src.value, b: {from: late.value, latest: true, initial: [-1.0]}}}
+    outputs: {held: held.out, waits: waits.out, init: init.out}
+"""
+
+
+def test_latest_input_holds_the_last_packet_and_waits_for_the_first(load, write):
+    results = list(StreamRunner(load(write(LATEST))).run())
+    held = [float(out["held"][0]) for _, out in results]
+    assert held == [0, 1, 2, 3, 8, 9, 10, 11, 16]
+    waits = {ts: float(out["waits"][0]) for ts, out in results if "waits" in out}
+    assert waits == {2: 4, 3: 5, 4: 6, 5: 7, 6: 12, 7: 13, 8: 14}
+    init = [float(out["init"][0]) for _, out in results]
+    assert init == [-1, 0, 4, 5, 6, 7, 12, 13, 14]
