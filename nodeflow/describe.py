@@ -32,7 +32,8 @@ def describe_type(cls: type[Node]) -> dict[str, Any]:
         bounds = [f"{sym} {prop[key]}" for key, sym in _BOUNDS if key in prop]
         params[name] = {
             "type": _param_type(prop),
-            "default": None if name in required else cls.Params.model_fields[name].default,
+            "default": None if name in required else cls.Params.model_fields[name].get_default(
+                call_default_factory=True),
             "required": name in required,
             "range": ", ".join(bounds),
             "description": prop.get("description", ""),

@@ -1,8 +1,9 @@
 """The registry of node types, fed by entry points and by ``register``.
 
 A package adds node types by declaring an entry point in the group
-``nodeflow.nodes`` whose value is a module (every :class:`Node` subclass
-defined in it is registered) or a single node class::
+``nodeflow.nodes`` whose value is a module (the classes listed in its
+``__nodeflow_nodes__``, else every :class:`Node` subclass defined in it, are
+registered) or a single node class::
 
     [project.entry-points."nodeflow.nodes"]
     mynodes = "mypackage.nodes"
@@ -50,7 +51,12 @@ class Registry:
         return cls
 
     def register_module(self, module: ModuleType) -> None:
-        """Register every node class defined (not imported) in ``module``."""
+        """Register ``module.__nodeflow_nodes__``, or every node class defined (not imported) in it."""
+        listed = getattr(module, "__nodeflow_nodes__", None)
+        if listed is not None:
+            for cls in listed:
+                self.register(cls)
+            return
         for _, obj in inspect.getmembers(module, inspect.isclass):
             defined_here = obj.__module__ == module.__name__ and not obj.__name__.startswith("_")
             if issubclass(obj, Node) and obj not in _BASES and defined_here:

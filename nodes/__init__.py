@@ -1,0 +1,1 @@
+"""Face-capture nodes for nodeflow (one node per module), registered by entry point."""

@@ -1,0 +1,190 @@
+"""SyntheticFace: a clip with exact ground truth, made from one face photo.
+
+The photo is scaled so the face is ``face_height`` px tall (brows to chin) and
+centred on a ``width`` x ``height`` canvas; frame ``t`` shows it deformed by a
+:class:`~nodes.face_motion.FaceMotion` (mouth opening, smile, brow raise,
+blink squeeze, small head motion), with a slow brightness change and
+Gaussian noise, quantised to 8 bits like a real video. The true position in
+frame ``t`` of any frame-0 point comes with every frame (``truth``).
+
+Default image: scikit-image's astronaut (installed with the package), with
+landmarks shipped in ``nodes/data/astronaut_68.json``; any image with an iBUG
+``.pts`` (e.g. from ``faces68``) works too.
+
+YAML::
+
+    src:
+      type: SyntheticFace
+      params: {frames: 120, width: 640, height: 480, face_height: 250}
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from scipy import ndimage
+
+from nodeflow.errors import UserError
+from nodeflow.node import Source
+from nodeflow.ports import Array, Output, Value
+from nodes.face_motion import FaceMotion
+from nodes.landmarks_io import read_landmarks
+from nodes.types import FRAME, Frame
+
+ASTRONAUT_LANDMARKS = Path(__file__).parent / "data" / "astronaut_68.json"
+GRID_STEP = 4
+
+
+@dataclass(frozen=True)
+class FaceTruth:
+    """Ground truth of one synthetic frame: where every frame-0 point is now."""
+
+    motion: FaceMotion
+    t: int
+
+    def map(self, points0: np.ndarray) -> np.ndarray:
+        """(N, 2) frame-0 points → (N, 2) float64 positions in this frame, px."""
+        return self.motion.forward(points0, self.t)
+
+
+def load_face(image: str, landmarks: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """The source photo (H, W, 3) uint8 BGR and its (68, 2) iBUG landmarks."""
+    if image == "astronaut":
+        from skimage import data
+
+        bgr = cv2.cvtColor(data.astronaut(), cv2.COLOR_RGB2BGR)
+        points = landmarks or str(ASTRONAUT_LANDMARKS)
+        return bgr, (np.asarray(json.loads(Path(points).read_text())["points"])
+                     if landmarks is None else read_landmarks(points))
+    bgr = cv2.imread(image, cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise UserError(f"cannot read image {image}")
+    if landmarks is None:
+        guess = Path(image).with_suffix(".pts")
+        if not guess.is_file():
+            raise UserError(f"no landmarks for {image}: give params.landmarks (.pts/.json/.csv)")
+        landmarks = str(guess)
+    points = read_landmarks(landmarks)
+    if len(points) != 68:
+        raise UserError(f"{landmarks}: expected 68 iBUG landmarks, got {len(points)}")
+    return bgr, points
+
+
+def place_face(bgr: np.ndarray, landmarks: np.ndarray, width: int, height: int,
+               face_height: float) -> tuple[np.ndarray, np.ndarray]:
+    """Scale and shift the photo onto the canvas; returns (canvas float32 BGR, landmarks)."""
+    lm = np.asarray(landmarks, np.float64)
+    current = lm[8, 1] - lm[17:27, 1].mean()
+    if current <= 1:
+        raise UserError("landmarks do not look like a face (chin above the brows)")
+    s = face_height / current
+    centre = (lm.min(0) + lm.max(0)) / 2
+    shift = np.array([width / 2, height / 2]) - s * centre
+    m = np.array([[s, 0, shift[0]], [0, s, shift[1]]])
+    canvas = cv2.warpAffine(bgr.astype(np.float32), m, (width, height), flags=cv2.INTER_CUBIC,
+                            borderMode=cv2.BORDER_REFLECT)
+    return canvas, lm * s + shift
+
+
+class SyntheticFace(Source):
+    """A face clip with known motion: frames plus the exact ground truth of every point."""
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        image: str = Field("astronaut", description="'astronaut' or a path to a face photo")
+        landmarks: str | None = Field(None, description="iBUG-68 landmarks file of the photo "
+                                      "(default: the .pts beside it)")
+        frames: int = Field(120, ge=1, description="clip length, frames")
+        width: int = Field(640, ge=64, description="frame width, px")
+        height: int = Field(480, ge=64, description="frame height, px")
+        face_height: float = Field(250.0, gt=20, description="brows-to-chin height, px")
+        fps: float = Field(30.0, gt=0, description="frame rate, frames/s")
+        expression: float = Field(1.0, ge=0, description="expression amplitude multiplier")
+        head: float = Field(1.0, ge=0, description="head-motion amplitude multiplier")
+        fast_mouth: bool = Field(False, description="add a fast mouth open/close mid-clip")
+        brightness: float = Field(0.06, ge=0, le=0.5, description="relative gain swing")
+        noise: float = Field(1.0, ge=0, description="Gaussian noise sigma, gray levels")
+        seed: int = Field(0, description="noise seed")
+
+    frame = Output(FRAME, "the rendered frame")
+    truth = Output(Value(FaceTruth), "maps frame-0 points to this frame")
+    landmarks = Output(Array((68, 2), "float32"), "true iBUG landmarks in this frame, px")
+    first_landmarks = Output(Array((68, 2), "float32"), "true landmarks, first frame only")
+
+    def open(self) -> None:
+        p = self.params
+        bgr, lm = load_face(p.image, p.landmarks)
+        self.canvas, self.landmarks0 = place_face(bgr, lm, p.width, p.height, p.face_height)
+        self.motion = FaceMotion(self.landmarks0, p.frames, p.expression, p.head, p.fast_mouth)
+        ys = np.arange(GRID_STEP / 2 - 0.5, p.height, GRID_STEP)
+        xs = np.arange(GRID_STEP / 2 - 0.5, p.width, GRID_STEP)
+        gx, gy = np.meshgrid(xs, ys)
+        self._coarse = np.c_[gx.ravel(), gy.ravel()]
+        self._coarse_shape = gx.shape
+        fy, fx = np.mgrid[0 : p.height, 0 : p.width].astype(np.float64)
+        self._pixels = np.stack([fx, fy], axis=-1)
+        offset = GRID_STEP / 2 - 0.5
+        self._fine_in_coarse = [(fy - offset) / GRID_STEP, (fx - offset) / GRID_STEP]
+
+    def length(self) -> int:
+        return self.params.frames
+
+    def cache_token(self) -> str:
+        paths = [self.params.image, self.params.landmarks]
+        return json.dumps([_stat(x) for x in paths if x and x != "astronaut"])
+
+    def source_map(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """For every pixel of frame ``t``, where it comes from in frame 0: (map_x, map_y) float32.
+
+        The head motion is inverted exactly per pixel; the expression part on a
+        coarse grid, interpolated by cubic splines (error below 1e-3 px).
+        """
+        p, m = self.params, self.motion
+        h, w = p.height, p.width
+        u = m.undo_head(self._pixels.reshape(-1, 2), t).reshape(h, w, 2)
+        uc = m.undo_head(self._coarse, t)
+        correction = (m.solve_expression(uc, t) - uc).reshape(*self._coarse_shape, 2)
+        fine = np.stack([ndimage.map_coordinates(correction[..., k], self._fine_in_coarse, order=3,
+                                                 mode="nearest") for k in range(2)], axis=-1)
+        q = u + fine
+        return q[..., 0].astype(np.float32), q[..., 1].astype(np.float32)
+
+    def render(self, t: int, rng: np.random.Generator) -> np.ndarray:
+        """Frame ``t`` as (H, W, 3) uint8 BGR."""
+        p = self.params
+        map_x, map_y = self.source_map(t)
+        img = cv2.remap(self.canvas, map_x, map_y, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+        n = max(p.frames - 1, 1)
+        gain = 1.0 + p.brightness * np.sin(2 * np.pi * 0.8 * t / n)
+        offset = 4.0 * p.brightness / 0.06 * np.sin(2 * np.pi * 1.3 * t / n) if p.brightness else 0.0
+        img = img * gain + offset
+        if p.noise > 0:
+            img += rng.normal(0.0, p.noise, img.shape).astype(np.float32)
+        return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+    def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
+        p = self.params
+        rng = np.random.default_rng(p.seed)
+        for t in range(p.frames):
+            frame = Frame(t, t / p.fps, self.render(t, rng))
+            landmarks = self.motion.forward(self.landmarks0, t).astype(np.float32)
+            out = {"frame": frame, "truth": FaceTruth(self.motion, t), "landmarks": landmarks}
+            if t == 0:
+                out["first_landmarks"] = landmarks
+            yield round(t / p.fps * 1e6), out
+
+
+def _stat(path: str) -> list:
+    try:
+        st = Path(path).stat()
+        return [path, st.st_size, st.st_mtime_ns]
+    except OSError:
+        return [path]
