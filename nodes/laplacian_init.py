@@ -2,13 +2,13 @@
 
 The feature points' displacements drive the whole mesh: the free vertices
 ``p`` follow from ``Δ d = 0`` with the feature vertices ``h`` as Dirichlet
-constraints (and the vertices Triangle added on the outline between two
-feature points moving with that segment, so that the region's boundary is
-fully constrained and affine motion is reproduced exactly), ``Δ_pp d_p = −Δ_ph d_h`` (eq. 9), where ``Δ = M⁻¹ L`` is the
-cotangent Laplace–Beltrami operator with Voronoi areas (eq. 8). The row
-scaling ``M⁻¹`` does not change the solution, so the symmetric ``L_pp`` is
-factorised — once per mesh — and each frame only the right-hand side changes
-(x and y solved together).
+constraints, ``Δ_pp d_p = −Δ_ph d_h`` (eq. 9), where ``Δ = M⁻¹ L`` is the
+cotangent Laplace–Beltrami operator with Voronoi areas (eq. 8). The vertices
+Triangle added on the outline between two feature points move with that
+segment, so the region's boundary is fully constrained and affine motion is
+reproduced exactly. The row scaling ``M⁻¹`` does not change the solution, so
+the symmetric ``L_pp`` is factorised — once per mesh — and each frame only the
+right-hand side changes (x and y solved together).
 
 YAML::
 

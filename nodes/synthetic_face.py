@@ -29,7 +29,6 @@ from typing import Any
 import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
-
 from scipy import ndimage
 
 from nodeflow.errors import UserError

@@ -27,7 +27,7 @@ def test_operator_is_the_cotangent_laplacian_with_voronoi_areas():
     cots = []
     for t in MESH.triangles:
         if i in t and j in t:
-            k = [x for x in t if x not in (i, j)][0]
+            k = next(x for x in t if x not in (i, j))
             a, b = v[i] - v[k], v[j] - v[k]
             cots.append(np.dot(a, b) / abs(cross2(a, b)))
     assert np.isclose(lap[i, j], 0.5 * sum(cots))
