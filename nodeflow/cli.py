@@ -128,6 +128,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         cached = [n for n, s in outcome.batch.status.items() if s == "cached"]
         print(f"{len(outcome.batch.status) - len(cached)} nodes ran, {len(cached)} from cache"
               + (f" ({', '.join(cached)})" if cached else ""))
+    for line in outcome.report:
+        print(line)
     for path in outcome.written:
         print(f"wrote {path}")
     print(f"manifest: {out_dir / 'manifest.json'}")

@@ -41,7 +41,7 @@ def describe_type(cls: type[Node]) -> dict[str, Any]:
     return {
         "type": cls.type_name,
         "module": cls.__module__,
-        "summary": cls.summary(),
+        "summary": cls.doc_summary(),
         "source": cls.is_source,
         "inputs": {n: {"type": p.type.describe(), "optional": p.optional,
                        "description": p.description} for n, p in cls.input_ports.items()},

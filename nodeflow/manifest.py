@@ -39,7 +39,8 @@ def now() -> str:
 
 def build_manifest(graph: CompiledGraph, mode: str, started: str, status: str,
                    error: str | None, profile: dict[str, Any], written: list[Path],
-                   cache_status: dict[str, str] | None, out_dir: Path) -> dict[str, Any]:
+                   cache_status: dict[str, str] | None, out_dir: Path,
+                   report: list[str] | None = None) -> dict[str, Any]:
     """Assemble the manifest of one run."""
     return {
         "nodeflow_manifest": 1,
@@ -57,6 +58,7 @@ def build_manifest(graph: CompiledGraph, mode: str, started: str, status: str,
         "platform": platform.platform(),
         "timings": profile,
         "cache": cache_status,
+        "report": list(report or []),
         "outputs": [str(p.relative_to(out_dir)) if p.is_relative_to(out_dir) else str(p)
                     for p in written],
     }

@@ -66,11 +66,15 @@ class RunContext:
         ``"stream"`` or ``"batch"``.
     written : list of Path
         Files that nodes reported writing; listed in the run manifest.
+    report : list of str
+        Lines nodes want the user to see at the end of the run (accuracy,
+        warnings); printed by ``nodeflow run`` and kept in the manifest.
     """
 
     out_dir: Path | None = None
     mode: str = "stream"
     written: list[Path] = field(default_factory=list)
+    report: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.out_dir is not None:
@@ -170,7 +174,7 @@ class Node:
         return ""
 
     @classmethod
-    def summary(cls) -> str:
+    def doc_summary(cls) -> str:
         """First paragraph of the class docstring."""
         doc = inspect.getdoc(cls) or ""
         return doc.split("\n\n")[0].replace("\n", " ").strip()

@@ -47,6 +47,7 @@ class RunOutcome:
     profiler: Profiler | None = None
     batch: BatchResult | None = None
     written: list[Path] = field(default_factory=list)
+    report: list[str] = field(default_factory=list)
     timestamps: int = 0
 
 
@@ -82,7 +83,8 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     run = RunContext(out_dir, mode)
     profiler = Profiler(mode)
     started = now()
-    outcome = RunOutcome("ok", EXIT_OK, out_dir, profiler=profiler, written=run.written)
+    outcome = RunOutcome("ok", EXIT_OK, out_dir, profiler=profiler, written=run.written,
+                         report=run.report)
     cache_status = None
     try:
         if mode == "stream":
@@ -113,7 +115,7 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
             (out_dir / "profile.json").write_text(json.dumps(summary, indent=2))
         write_manifest(out_dir / "manifest.json", build_manifest(
             graph, mode, started, outcome.status, outcome.error, summary, run.written,
-            cache_status, out_dir))
+            cache_status, out_dir, run.report))
     return outcome
 
 

@@ -64,7 +64,7 @@ def graph_schema(registry: Registry) -> dict[str, Any]:
                   for port, p in cls.input_ports.items()}
         body: dict[str, Any] = {
             "type": "object",
-            "description": cls.summary(),
+            "description": cls.doc_summary(),
             "properties": {
                 "type": {"const": name},
                 "description": {"type": "string"},

@@ -1,7 +1,19 @@
 """The face-capture node types, as registered through the ``nodeflow.nodes`` entry point."""
 
+from nodes.camera_pair import CameraPair
+from nodes.capture_writer import CaptureWriter
 from nodes.delaunay import Delaunay
+from nodes.feature_vertices import FeatureVertices
+from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
+from nodes.lk_tracker import LKTracker
+from nodes.lm_mesh_tracker import LMMeshTracker
+from nodes.markup_select import MarkupSelect
+from nodes.metrics import Metrics
+from nodes.particle_filter import ParticleFilter
 from nodes.synthetic_face import SyntheticFace
 
-__nodeflow_nodes__ = [SyntheticFace, Delaunay, LaplacianInit]
+__nodeflow_nodes__ = [
+    CameraPair, SyntheticFace, LandmarksFile, MarkupSelect, Delaunay, LKTracker, ParticleFilter,
+    LaplacianInit, LMMeshTracker, FeatureVertices, Metrics, CaptureWriter,
+]

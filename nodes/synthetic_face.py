@@ -173,7 +173,7 @@ class SyntheticFace(Source):
         p = self.params
         rng = np.random.default_rng(p.seed)
         for t in range(p.frames):
-            frame = Frame(t, t / p.fps, self.render(t, rng))
+            frame = Frame(t, t / p.fps, self.render(t, rng), p.fps)
             landmarks = self.motion.forward(self.landmarks0, t).astype(np.float32)
             out = {"frame": frame, "truth": FaceTruth(self.motion, t), "landmarks": landmarks}
             if t == 0:

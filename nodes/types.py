@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import cv2
 import numpy as np
@@ -25,16 +27,19 @@ class Frame:
         Presentation time, seconds.
     bgr : ndarray, (H, W, 3) uint8
         The colour image as decoded (OpenCV channel order).
+    fps : float
+        Nominal frame rate of the source, frames/s.
     """
 
-    __slots__ = ("__dict__", "bgr", "index", "time_s")
+    __slots__ = ("__dict__", "bgr", "fps", "index", "time_s")
 
-    def __init__(self, index: int, time_s: float, bgr: np.ndarray):
+    def __init__(self, index: int, time_s: float, bgr: np.ndarray, fps: float = 30.0):
         if bgr.ndim == 2:
             bgr = cv2.cvtColor(bgr, cv2.COLOR_GRAY2BGR)
         self.index = int(index)
         self.time_s = float(time_s)
         self.bgr = bgr
+        self.fps = float(fps)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -58,11 +63,22 @@ class Frame:
         gy = cv2.Scharr(self.gray, cv2.CV_32F, 0, 1, scale=1.0 / 32.0)
         return gx, gy
 
+    def shared(self, key: object, compute: Callable[[], Any]) -> Any:
+        """A value derived from this frame, computed on first request and shared afterwards.
+
+        Nodes use it for per-frame work others may reuse (an LK pyramid).
+        """
+        store = self.__dict__.setdefault("_shared", {})
+        if key not in store:
+            store[key] = compute()
+        return store[key]
+
     def __getstate__(self) -> dict:
-        return {"index": self.index, "time_s": self.time_s, "bgr": self.bgr}
+        return {"index": self.index, "time_s": self.time_s, "bgr": self.bgr, "fps": self.fps}
 
     def __setstate__(self, state: dict) -> None:
         self.index, self.time_s, self.bgr = state["index"], state["time_s"], state["bgr"]
+        self.fps = state["fps"]
 
     def __repr__(self) -> str:
         h, w = self.shape

@@ -1,0 +1,156 @@
+"""CameraPair: the source of frames — a video file, an image sequence or a live camera.
+
+``path`` is a video file (anything OpenCV's FFmpeg backend decodes), a glob
+pattern of images (``frames/*.png``, sorted by name) or ``camera:N`` for
+OpenCV device ``N`` (a live source: frames arrive at the camera's pace and
+the flow limiter drops what the graph cannot keep up with). With ``right``
+the source is a synchronised pair, frames paired by index; streams of
+different lengths are an error naming both.
+
+Each frame is decoded once; its gray image and gradients are computed once,
+on first use, and shared by every node (:class:`nodes.types.Frame`).
+Timestamps are the container's presentation times in microseconds (the
+camera clock for a live source).
+
+YAML::
+
+    src:
+      type: CameraPair
+      params: {path: "${video}"}
+"""
+
+from __future__ import annotations
+
+import glob
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from nodeflow.errors import UserError
+from nodeflow.node import Source
+from nodeflow.ports import Output
+from nodes.types import FRAME, Frame
+
+Decoded = tuple[float, np.ndarray, float]
+
+
+def _camera_index(path: str) -> int | None:
+    if path.startswith("camera:"):
+        try:
+            return int(path.split(":", 1)[1])
+        except ValueError:
+            raise UserError(f"'{path}': write camera:N with N the OpenCV device index") from None
+    return None
+
+
+def decode_video(path: str, max_frames: int | None) -> Iterator[Decoded]:
+    """Yield (time in seconds, BGR frame, nominal fps) from a video file or a camera."""
+    index = _camera_index(path)
+    if index is None and not Path(path).is_file():
+        raise UserError(f"video file not found: {path}")
+    cap = cv2.VideoCapture(index if index is not None else path)
+    if not cap.isOpened():
+        what = f"camera {index}" if index is not None else f"video {path}"
+        raise UserError(f"cannot open {what} (not a video, unsupported codec or no such device)")
+    fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
+    start = time.monotonic()
+    n = 0
+    try:
+        while max_frames is None or n < max_frames:
+            ok, bgr = cap.read()
+            if not ok:
+                break
+            if index is not None:
+                t = time.monotonic() - start
+            else:
+                msec = cap.get(cv2.CAP_PROP_POS_MSEC)
+                t = msec / 1000.0 if msec > 0 or n == 0 else n / fps
+            yield t, bgr, fps
+            n += 1
+    finally:
+        cap.release()
+    if n == 0 and index is None:
+        raise UserError(f"no frame could be decoded from {path} (corrupt or empty file)")
+
+
+def decode_images(pattern: str, fps: float, max_frames: int | None) -> Iterator[Decoded]:
+    """Yield (index / fps, BGR image, fps) for the sorted files matching a glob pattern."""
+    files = sorted(glob.glob(pattern))
+    if not files:
+        raise UserError(f"no image matches {pattern}")
+    for i, name in enumerate(files[:max_frames]):
+        bgr = cv2.imread(name, cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise UserError(f"cannot read image {name} (corrupt or not an image)")
+        yield i / fps, bgr, fps
+
+
+def open_stream(path: str, fps: float, max_frames: int | None) -> Iterator[Decoded]:
+    if glob.has_magic(path):
+        return decode_images(path, fps, max_frames)
+    return decode_video(path, max_frames)
+
+
+def stream_length(path: str, max_frames: int | None) -> int | None:
+    """Frames the stream will give, if it can be known without decoding."""
+    if glob.has_magic(path):
+        n = len(glob.glob(path))
+    elif _camera_index(path) is None and Path(path).is_file():
+        cap = cv2.VideoCapture(path)
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if cap.isOpened() else 0
+        cap.release()
+    else:
+        return None
+    return min(n, max_frames) if max_frames is not None else n
+
+
+class CameraPair(Source):
+    """Frames from a video file, an image sequence or a camera; optionally a synchronised pair."""
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        path: str = Field(description="video file, image glob (frames/*.png) or camera:N")
+        right: str | None = Field(None, description="the right view of a stereo pair (same forms)")
+        fps: float = Field(30.0, gt=0, description="frame rate of image sequences, frames/s")
+        max_frames: int | None = Field(None, ge=1, description="stop after this many frames")
+
+    frame = Output(FRAME, description="the (left) frame")
+    right = Output(FRAME, description="the right frame (stereo pairs only)")
+
+    @property
+    def live(self) -> bool:
+        return _camera_index(self.params.path) is not None
+
+    def length(self) -> int | None:
+        return stream_length(self.params.path, self.params.max_frames)
+
+    def cache_token(self) -> str:
+        parts = []
+        for path in filter(None, (self.params.path, self.params.right)):
+            for name in sorted(glob.glob(path)) if glob.has_magic(path) else [path]:
+                try:
+                    st = Path(name).stat()
+                    parts.append(f"{name}:{st.st_size}:{st.st_mtime_ns}")
+                except OSError:
+                    parts.append(name)
+        return "|".join(parts)
+
+    def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
+        p = self.params
+        left = open_stream(p.path, p.fps, p.max_frames)
+        if p.right is None:
+            for i, (t, bgr, fps) in enumerate(left):
+                yield round(t * 1e6), {"frame": Frame(i, t, bgr, fps)}
+            return
+        right = open_stream(p.right, p.fps, p.max_frames)
+        i = -1
+        for i, ((t, bgr, fps), (_, bgr_r, _)) in enumerate(zip(left, right, strict=False)):
+            yield round(t * 1e6), {"frame": Frame(i, t, bgr, fps), "right": Frame(i, t, bgr_r, fps)}
+        if next(left, None) is not None or next(right, None) is not None:
+            raise UserError(f"stereo streams cannot be paired: {p.path} and {p.right} have "
+                            f"different lengths (paired {i + 1} frames)")

@@ -1,0 +1,131 @@
+"""CaptureWriter: the capture's outputs — ``capture.npz``, a per-frame CSV, an overlay MP4.
+
+``capture.npz`` holds ``vertices (T, V, 2) float32`` px (NaN on invalid
+frames), ``triangles (F, 3)``, ``feature_points (T, H, 2)``, ``valid (T,)``,
+``frame_index (T,)``, ``time_s (T,)`` and ``timestamp_us (T,)``. The CSV has
+one row per frame (``frame, time_s, valid, x0, y0, ...`` of the feature
+points, like OpenFace's). The MP4 is the input video with the mesh and the
+feature points drawn. Per-frame arrays are spilled to disk as the run goes,
+so memory does not grow with the clip.
+
+A frame is valid when the tracker produced vertices for it; frames without
+(lost face) are written as invalid, never filled in.
+
+YAML::
+
+    out:
+      type: CaptureWriter
+      inputs: {frame: src.frame, mesh: mesh.mesh@latest, vertices: lm.vertices}
+"""
+
+from __future__ import annotations
+
+import csv
+from typing import Any
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from nodeflow.node import Node
+from nodeflow.ports import Input
+from nodes.markup import load_markup
+from nodes.spill import SpillArray, spill_folder
+from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
+
+
+def draw_mesh(bgr: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
+              features: np.ndarray | None = None, colour: tuple[int, int, int] = (80, 220, 80),
+              scale: int = 1) -> np.ndarray:
+    """The image with the mesh edges (and feature points) drawn, anti-aliased."""
+    out = bgr.copy()
+    shift = 4
+    pts = np.rint(np.asarray(vertices, np.float64) * (1 << shift)).astype(np.int32)
+    cv2.polylines(out, list(pts[triangles]), True, colour, scale, cv2.LINE_AA, shift)
+    if features is not None:
+        for x, y in np.rint(np.asarray(features) * (1 << shift)).astype(np.int32):
+            cv2.circle(out, (int(x), int(y)), 2 << shift, (40, 40, 255), -1, cv2.LINE_AA, shift)
+    return out
+
+
+class CaptureWriter(Node):
+    """Write capture.npz, capture.csv and an overlay MP4 of the tracked mesh."""
+
+    cacheable = False
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        npz: str = Field("capture.npz", description="arrays file in the run folder")
+        csv: str | None = Field("capture.csv", description="per-frame CSV (null: none)")
+        video: str | None = Field("overlay.mp4", description="overlay video (null: none)")
+        markup: str = Field("capture44", description="markup of the feature points (CSV columns)")
+
+    frame = Input(FRAME, description="every frame (frames without vertices are invalid)")
+    mesh = Input(MESH, optional=True, description="the mesh (hold it with @latest)")
+    vertices = Input(VERTICES, optional=True, description="tracked vertices, px")
+
+    def open(self) -> None:
+        self._vertices = SpillArray(spill_folder(self.run.out_dir), np.float32)
+        self._meta: list[tuple[int, float, int, bool]] = []
+        self._mesh: Mesh | None = None
+        self._video: cv2.VideoWriter | None = None
+        self._csv_file = None
+        self._csv = None
+        if self.params.csv:
+            n = load_markup(self.params.markup).size
+            self._csv_file = self.run.output_path(self.params.csv).open("w", newline="")
+            self._csv = csv.writer(self._csv_file)
+            self._csv.writerow(["frame", "time_s", "valid", *(f"{a}{i}" for i in range(n) for a in "xy")])
+
+    def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
+                vertices: np.ndarray | None = None) -> None:
+        if mesh is not None and self._mesh is None:
+            self._mesh = mesh
+            for _ in range(len(self._meta)):
+                self._vertices.append(np.full((mesh.n_vertices, 2), np.nan, np.float32))
+        valid = vertices is not None and mesh is not None and mesh is self._mesh
+        if self._mesh is not None:
+            nan = np.full((self._mesh.n_vertices, 2), np.nan, np.float32)
+            self._vertices.append(vertices if valid else nan)
+        self._meta.append((frame.index, frame.time_s, timestamp, bool(valid)))
+        features = vertices[self._mesh.feature_index] if valid else None
+        if self._csv is not None:
+            cells = [] if features is None else [f"{v:.3f}" for v in features.ravel()]
+            self._csv.writerow([frame.index, f"{frame.time_s:.6f}", int(valid), *cells])
+            self._csv_file.flush()
+        if self.params.video:
+            if self._video is None:
+                h, w = frame.shape
+                path = self.run.output_path(self.params.video)
+                self._video = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), frame.fps, (w, h))
+            if valid:
+                img = draw_mesh(frame.bgr, vertices, self._mesh.triangles, features)
+            else:
+                img = frame.bgr.copy()
+                cv2.putText(img, "no face", (12, 32), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (40, 40, 255), 2,
+                            cv2.LINE_AA)
+            self._video.write(img)
+
+    def close(self) -> None:
+        if getattr(self, "_vertices", None) is None:
+            return
+        try:
+            if self._video is not None:
+                self._video.release()
+            if self._csv_file is not None:
+                self._csv_file.close()
+            if self._meta:
+                meta = np.array([m[:3] for m in self._meta], np.float64)
+                valid = np.array([m[3] for m in self._meta], bool)
+                arrays: dict[str, Any] = {"valid": valid, "frame_index": meta[:, 0].astype(np.int64),
+                                          "time_s": meta[:, 1], "timestamp_us": meta[:, 2].astype(np.int64)}
+                if self._mesh is not None:
+                    verts = np.asarray(self._vertices.read())
+                    arrays.update(vertices=verts, triangles=self._mesh.triangles,
+                                  feature_points=verts[:, self._mesh.feature_index],
+                                  reference_vertices=self._mesh.vertices)
+                np.savez_compressed(self.run.output_path(self.params.npz), **arrays)
+                self.run.report.append(f"capture: {int(valid.sum())} of {len(valid)} frames valid")
+        finally:
+            self._vertices.close()
+            self._vertices = None

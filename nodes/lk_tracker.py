@@ -1,0 +1,111 @@
+"""LKTracker: pyramidal Lucas–Kanade per feature point (SPEC §2.1; Baker & Matthews 2004).
+
+Each point is tracked independently from the previous frame with a search
+window chosen by its group (the paper: eyes 5x15, since eye points move
+mostly vertically; mouth 15x15). The forward–backward error (track forward,
+then back, and compare with the start) becomes a confidence in [0, 1].
+
+First frame / re-detection: when ``init`` points arrive they are emitted as
+they are (confidence 1). Without a previous frame or previous points there
+is nothing to track and nothing is emitted. Stateless: the previous frame
+and points come in through back edges.
+
+YAML::
+
+    lk:
+      type: LKTracker
+      params: {windows: {eyes: [5, 15], mouth: [15, 15]}}
+      inputs: {frame: src.frame, prev_frame: src.frame@prev, prev_points: pf.points@prev,
+               init: init.points}
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from nodeflow.node import Node
+from nodeflow.ports import Input, Output
+from nodes.markup import load_markup
+from nodes.types import CONFIDENCE, FRAME, POINTS, Frame
+
+
+class LKParams(BaseModel):
+    """Parameters of the pyramidal LK search."""
+
+    model_config = ConfigDict(extra="forbid")
+    markup: str = Field("capture44", description="markup that names the point groups")
+    windows: dict[str, tuple[int, int]] = Field(
+        default_factory=lambda: {"eyes": (5, 15), "mouth": (15, 15)},
+        description="search window (width, height) px per point group")
+    default_window: tuple[int, int] = Field((15, 15), description="window of the other groups, px")
+    levels: int = Field(3, ge=0, le=6, description="pyramid levels above the full image")
+    iterations: int = Field(30, ge=1, description="LK iterations per level")
+    epsilon: float = Field(0.01, gt=0, description="LK convergence threshold, px")
+    fb_sigma: float = Field(0.5, gt=0, description="forward-backward error giving confidence e^-1/2, px")
+
+
+def track_points(prev: Frame, cur: Frame, points: np.ndarray, groups: list[str],
+                 params: LKParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Track (N, 2) points from ``prev`` to ``cur``.
+
+    Returns
+    -------
+    points : ndarray, (N, 2) float32
+        New positions (the old ones where LK failed).
+    confidence : ndarray, (N,) float32
+        ``exp(-fb² / 2σ²)``, 0 where LK failed.
+    fb_error : ndarray, (N,) float32
+        Forward–backward error, px (inf where LK failed).
+    """
+    pts = np.ascontiguousarray(points, np.float32).reshape(-1, 1, 2)
+    pyr_prev, pyr_cur = prev.gray_u8, cur.gray_u8
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, params.iterations, params.epsilon)
+    out = pts.copy()
+    fb = np.full(len(pts), np.inf, np.float32)
+    groups_arr = np.asarray(groups)
+    for group in dict.fromkeys(groups):
+        idx = np.flatnonzero(groups_arr == group)
+        win = tuple(params.windows.get(group, params.default_window))
+        fwd, st1, _ = cv2.calcOpticalFlowPyrLK(pyr_prev, pyr_cur, pts[idx], None, winSize=win,
+                                               maxLevel=params.levels, criteria=criteria)
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(pyr_cur, pyr_prev, fwd, None, winSize=win,
+                                                maxLevel=params.levels, criteria=criteria)
+        ok = (st1.ravel() == 1) & (st2.ravel() == 1)
+        out[idx[ok]] = fwd[ok]
+        fb[idx[ok]] = np.linalg.norm((back - pts[idx])[ok, 0], axis=1)
+    confidence = np.exp(-0.5 * (fb / params.fb_sigma) ** 2).astype(np.float32)
+    return out.reshape(-1, 2), confidence, fb
+
+
+class LKTracker(Node):
+    """Pyramidal Lucas–Kanade per feature point, windows per point group, forward–backward confidence."""
+
+    Params = LKParams
+
+    frame = Input(FRAME, description="this frame")
+    prev_frame = Input(FRAME, optional=True, description="previous frame (back edge)")
+    prev_points = Input(POINTS, optional=True, description="previous points (back edge)")
+    init = Input(POINTS, optional=True, description="points from a detector: restart here")
+    points = Output(POINTS, description="tracked points, px")
+    confidence = Output(CONFIDENCE, description="per point, 0..1")
+    fb_error = Output(CONFIDENCE, description="forward–backward error per point, px")
+
+    def open(self) -> None:
+        self.groups = load_markup(self.params.markup).group_of_points()
+
+    def process(self, timestamp: int, frame: Frame, prev_frame: Frame | None = None,
+                prev_points: np.ndarray | None = None,
+                init: np.ndarray | None = None) -> dict[str, Any] | None:
+        if init is not None:
+            n = len(init)
+            return {"points": np.asarray(init, np.float32), "confidence": np.ones(n, np.float32),
+                    "fb_error": np.zeros(n, np.float32)}
+        if prev_frame is None or prev_points is None:
+            return None
+        groups = self.groups if len(self.groups) == len(prev_points) else ["all"] * len(prev_points)
+        pts, conf, fb = track_points(prev_frame, frame, prev_points, groups, self.params)
+        return {"points": pts, "confidence": conf, "fb_error": fb}

@@ -1,0 +1,320 @@
+"""LMMeshTracker: Levenberg–Marquardt mesh tracking (SPEC §2.3, eqs. 1–5).
+
+Find the vertex positions ``x`` in frame ``t`` minimising
+``E = E_data + λ E_smooth``. Each triangle maps affinely onto its displaced
+version (eq. 1), so a reference pixel ``p`` lands at ``Σ_k β_k(p) x_k``.
+
+Data term (``data_term``):
+
+``triangle_sum`` (the paper, eqs. 2–3)
+    per triangle ``(Σ_p I_r(p) − Σ_p I_t(f_T(p)))²``; residuals are divided
+    by the mean pixel count per triangle (a constant) so λ is comparable.
+``per_pixel`` (Sibbing et al. 2011)
+    per pixel ``(I_r(p) − I_t(f_T(p)))²``.
+``normalised``
+    per pixel, after subtracting each triangle's mean on both sides.
+
+``photometric: true`` fits a global gain and bias between the reference and
+the frame at every iteration (two cameras, exposure drift). The reference
+(``reference``) is the previous frame (the paper), the frame on which the
+mesh was built (no drift), or both. The Jacobian of a pixel's value with
+respect to vertex ``k`` is ``∇I_t(f(p)) β_k(p)``; normal equations are
+accumulated per triangle (6x6 blocks) into a sparse matrix and solved with
+damping ``μ diag(H)``.
+
+Smoothness (eq. 4, chordal weights ``ω_ij = ‖p_i − p_j‖``, ``ω_i = Σ_j ω_ij``)
+on the frame-to-frame displacement ``d = x − x_prev``: ``eq4`` is the
+paper's ``((1/ω_i) Σ_j ω_ij ‖d_i − d_j‖)²`` with the norm smoothed by
+``eps``; ``vector`` the umbrella form ``‖(1/ω_i) Σ_j ω_ij (d_i − d_j)‖²``.
+``lam`` is relative: the smoothness Hessian is scaled so that ``lam = 1``
+weighs it like the data term's mean curvature.
+
+State: on a new mesh, the frame it arrives with becomes the reference (its
+pixel table is built once); ``reset()`` forgets it. Initial guess
+(``initial_guess``): the Laplacian guess input, the previous velocity, or the
+previous positions ("zero" motion).
+
+YAML::
+
+    lm:
+      type: LMMeshTracker
+      inputs: {frame: src.frame, mesh: mesh.mesh@latest, guess: init.vertices,
+               prev_frame: src.frame@prev, prev_vertices: lm.vertices@prev}
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import scipy.sparse as sp
+from pydantic import BaseModel, ConfigDict, Field
+from scipy.linalg import solveh_banded
+from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from nodeflow.node import Node
+from nodeflow.ports import Input, Output, Value
+from nodes.mesh_raster import PixelTable, pixel_table, sample_bilinear
+from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
+
+
+class LMParams(BaseModel):
+    """Variants and settings of the mesh tracker (each one an ablation axis)."""
+
+    model_config = ConfigDict(extra="forbid")
+    data_term: Literal["triangle_sum", "per_pixel", "normalised"] = Field(
+        "per_pixel", description="photometric residual: per triangle sum, per pixel, or zero-mean")
+    reference: Literal["previous", "first", "both"] = Field(
+        "first", description="compare with the previous frame, the mesh's first frame, or both")
+    smoothness: Literal["eq4", "vector"] = Field("vector", description="eq. 4 as written or umbrella")
+    lam: float = Field(1.0, ge=0, description="smoothness weight, relative to the data curvature")
+    iterations: int = Field(6, ge=1, le=100, description="LM iterations per frame")
+    initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
+        "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
+    photometric: bool = Field(True, description="fit a global gain and bias per frame")
+    eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
+    pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
+    tolerance: float = Field(0.01, gt=0, description="stop when no vertex moves more than this, px")
+
+
+_PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
+_PAIR_INDEX = np.array([[_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
+
+
+def frame_stack(frame: Frame) -> np.ndarray:
+    """(H, W, 3) float32 [I, ∂I/∂x, ∂I/∂y] of a frame, computed once and shared."""
+    def build() -> np.ndarray:
+        gx, gy = frame.gradients
+        return np.dstack([frame.gray, gx, gy])
+    return frame.shared("intensity_gradient_stack", build)
+
+
+@dataclass
+class Reference:
+    """A reference image with the pixel table of the mesh on it.
+
+    ``bary_pairs`` (N, 6) holds the products β_k β_m (k ≤ m) used by the
+    normal equations.
+    """
+
+    table: PixelTable
+    intensity: np.ndarray
+    bary_pairs: np.ndarray
+
+
+def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
+                   step: int = 1) -> Reference:
+    table = pixel_table(vertices, triangles, frame.shape, step)
+    ij = table.xy.astype(np.intp)
+    b = table.bary
+    pairs = np.stack([b[:, k] * b[:, m] for k, m in _PAIRS], axis=1)
+    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), pairs)
+
+
+class MeshModel:
+    """What the tracker precomputes per mesh: dof indices, smoothness operator."""
+
+    def __init__(self, mesh: Mesh):
+        self.mesh = mesh
+        v = mesh.vertices.astype(np.float64)
+        t = mesh.triangles.astype(np.int64)
+        self.n = 2 * mesh.n_vertices
+        dof = np.stack([2 * t, 2 * t + 1], axis=-1).reshape(len(t), 6)
+        self.dof = dof
+        self.block_rows = np.broadcast_to(dof[:, :, None], (len(t), 6, 6)).ravel()
+        self.block_cols = np.broadcast_to(dof[:, None, :], (len(t), 6, 6)).ravel()
+        e = mesh.edges
+        length = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
+        i = np.concatenate([e[:, 0], e[:, 1]])
+        j = np.concatenate([e[:, 1], e[:, 0]])
+        w = np.concatenate([length, length])
+        omega = np.bincount(i, weights=w, minlength=mesh.n_vertices)
+        self.edge_i, self.edge_j, self.edge_w = i, j, w / omega[i]
+        nv = mesh.n_vertices
+        umbrella = sp.identity(nv, format="csr") - sp.csr_matrix((self.edge_w, (i, j)), shape=(nv, nv))
+        self.umbrella = sp.kron(umbrella, sp.identity(2), format="csr")
+        self.umbrella_h = (self.umbrella.T @ self.umbrella).tocsr()
+        self.smooth_trace = float(self.umbrella_h.diagonal().mean())
+        pattern = sp.coo_matrix((np.ones(len(self.block_rows)), (self.block_rows, self.block_cols)),
+                                shape=(self.n, self.n)).tocsr() + self.umbrella_h
+        self.order = reverse_cuthill_mckee(pattern.tocsr(), symmetric_mode=True)
+        self.rank = np.empty_like(self.order)
+        self.rank[self.order] = np.arange(self.n)
+        permuted = pattern[self.order][:, self.order].tocoo()
+        self.bandwidth = int(np.abs(permuted.row - permuted.col).max())
+
+    def solve(self, h: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
+        """Solve the symmetric positive definite system ``h x = rhs`` (banded Cholesky in RCM order)."""
+        coo = h.tocoo()
+        i, j = self.rank[coo.row], self.rank[coo.col]
+        upper = i <= j
+        u = self.bandwidth
+        bands = np.zeros((u + 1, self.n))
+        np.add.at(bands, (u + i[upper] - j[upper], j[upper]), coo.data[upper])
+        x = solveh_banded(bands, rhs[self.order], check_finite=False)
+        out = np.empty_like(x)
+        out[self.order] = x
+        return out
+
+    def blocks_to_matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
+        return sp.coo_matrix((blocks.ravel(), (self.block_rows, self.block_cols)),
+                             shape=(self.n, self.n)).tocsr()
+
+    def smoothness(self, d: np.ndarray, form: str, eps: float) -> tuple[float, np.ndarray, sp.csr_matrix]:
+        """Cost, gradient (n,) and Gauss–Newton Hessian of E_smooth at displacement (V, 2)."""
+        flat = d.ravel()
+        if form == "vector":
+            r = self.umbrella @ flat
+            return float(r @ r), self.umbrella.T @ r, self.umbrella_h
+        diff = d[self.edge_i] - d[self.edge_j]
+        norm = np.sqrt((diff**2).sum(1) + eps**2)
+        nv = self.mesh.n_vertices
+        r = np.bincount(self.edge_i, weights=self.edge_w * norm, minlength=nv)
+        unit = diff / norm[:, None] * self.edge_w[:, None]
+        rows = np.repeat(self.edge_i, 4)
+        cols = np.stack([2 * self.edge_i, 2 * self.edge_i + 1, 2 * self.edge_j, 2 * self.edge_j + 1], 1)
+        vals = np.stack([unit[:, 0], unit[:, 1], -unit[:, 0], -unit[:, 1]], 1)
+        jac = sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(nv, self.n))
+        return float(r @ r), jac.T @ r, (jac.T @ jac).tocsr()
+
+
+def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
+    """(F, 6, 3) sums of β_k β_m · (gx², gx gy, gy²) → (F, 6, 6) Hessian blocks (dof = 2k + axis)."""
+    f = len(moments)
+    m = moments[:, _PAIR_INDEX]
+    out = np.empty((f, 3, 2, 3, 2))
+    out[:, :, 0, :, 0] = m[..., 0]
+    out[:, :, 0, :, 1] = m[..., 1]
+    out[:, :, 1, :, 0] = m[..., 1]
+    out[:, :, 1, :, 1] = m[..., 2]
+    return out.reshape(f, 6, 6)
+
+
+def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
+               kind: str, photometric: bool) -> tuple[float, np.ndarray, np.ndarray]:
+    """Cost, gradient (n,) and per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions."""
+    stack = frame_stack(frame)
+    f = len(model.mesh.triangles)
+    cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
+    for ref in refs:
+        tab = ref.table
+        s = sample_bilinear(stack, tab.warp(x)).astype(np.float64)
+        value = s[:, 0]
+        gain, bias = 1.0, 0.0
+        if photometric and len(value) > 2:
+            vm, im = value.mean(), ref.intensity.mean()
+            var = float(((value - vm) ** 2).mean())
+            gain = float(((value - vm) * (ref.intensity - im)).mean()) / var if var > 1e-9 else 1.0
+            bias = im - gain * vm
+        r = ref.intensity - (gain * value + bias)
+        g = gain * s[:, 1:]
+        b = tab.bary
+        if kind == "triangle_sum":
+            scale = 1.0 / max(float(tab.counts[tab.counts > 0].mean()), 1.0)
+            u = (g[:, None, :] * b[:, :, None]).reshape(-1, 6)
+            ut = tab.per_triangle(u) * scale
+            rt = tab.per_triangle(r) * scale
+            cost += float(rt @ rt)
+            blocks += ut[:, :, None] * ut[:, None, :]
+            gt = -ut * rt[:, None]
+        else:
+            gg = np.c_[g[:, 0] ** 2, g[:, 0] * g[:, 1], g[:, 1] ** 2]
+            moments = tab.per_triangle((ref.bary_pairs[:, :, None] * gg[:, None, :]).reshape(-1, 18))
+            block = _blocks_from_moments(moments.reshape(f, 6, 3))
+            u_sum = tab.per_triangle((g[:, None, :] * b[:, :, None]).reshape(-1, 6))
+            gt = -tab.per_triangle((g[:, None, :] * (b * r[:, None])[:, :, None]).reshape(-1, 6))
+            if kind == "normalised":
+                n_t = np.maximum(tab.counts, 1).astype(np.float64)
+                r_sum = tab.per_triangle(r)
+                block -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
+                gt += u_sum * (r_sum / n_t)[:, None]
+                cost += float(r @ r - (r_sum**2 / n_t).sum())
+            else:
+                cost += float(r @ r)
+            blocks += block
+        grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
+    return cost, grad, blocks
+
+
+def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, x0: np.ndarray,
+                x_prev: np.ndarray, params: LMParams) -> tuple[np.ndarray, float]:
+    """Refine (V, 2) positions ``x0`` by Levenberg–Marquardt; returns (positions, final cost)."""
+    x = np.asarray(x0, np.float64).copy()
+    x_prev = np.asarray(x_prev, np.float64)
+
+    def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, sp.csr_matrix]:
+        cost, grad, blocks = data_terms(model, refs, frame, pos, params.data_term, params.photometric)
+        h = model.blocks_to_matrix(blocks)
+        if params.lam > 0:
+            scale = params.lam * max(float(h.diagonal().mean()), 1e-12) / model.smooth_trace
+            sc, sg, sh = model.smoothness(pos - x_prev, params.smoothness, params.eps)
+            cost, grad, h = cost + scale * sc, grad + scale * sg, h + scale * sh
+        return cost, grad, h
+
+    cost, grad, h = evaluate(x)
+    mu = 1e-3
+    for _ in range(params.iterations):
+        diag = h.diagonal()
+        floor = 1e-9 * max(float(diag.max()), 1.0)
+        a = h + sp.diags(mu * np.maximum(diag, floor) + floor)
+        step = model.solve(a, -grad).reshape(-1, 2)
+        candidate = x + step
+        new_cost, new_grad, new_h = evaluate(candidate)
+        if new_cost < cost:
+            x, cost, grad, h = candidate, new_cost, new_grad, new_h
+            mu = max(mu * 0.3, 1e-7)
+            if np.abs(step).max() < params.tolerance:
+                break
+        else:
+            mu *= 6.0
+    return x, cost
+
+
+class LMMeshTracker(Node):
+    """Photometric mesh tracking by Levenberg–Marquardt from the Laplacian guess (eqs. 1–5)."""
+
+    Params = LMParams
+
+    frame = Input(FRAME, description="this frame")
+    mesh = Input(MESH, description="the mesh (hold it with @latest)")
+    guess = Input(VERTICES, optional=True, description="initial guess (LaplacianInit)")
+    prev_frame = Input(FRAME, optional=True, description="previous frame (back edge)")
+    prev_vertices = Input(VERTICES, optional=True, description="previous result (back edge)")
+    vertices = Output(VERTICES, description="tracked vertices, px")
+    residual = Output(Value(float), description="final cost per reference pixel, gray levels²")
+
+    def open(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self._model: MeshModel | None = None
+        self._first: Reference | None = None
+        self._before_prev: np.ndarray | None = None
+
+    def process(self, timestamp: int, frame: Frame, mesh: Mesh, guess: np.ndarray | None = None,
+                prev_frame: Frame | None = None,
+                prev_vertices: np.ndarray | None = None) -> dict[str, Any]:
+        p = self.params
+        if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
+                or len(prev_vertices) != mesh.n_vertices:
+            self._model = MeshModel(mesh)
+            self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step)
+            self._before_prev = None
+            return {"vertices": mesh.vertices.copy(), "residual": 0.0}
+        x_prev = np.asarray(prev_vertices, np.float64)
+        if p.initial_guess == "laplacian" and guess is not None:
+            x0 = np.asarray(guess, np.float64)
+        elif p.initial_guess == "previous_velocity" and self._before_prev is not None:
+            x0 = 2 * x_prev - self._before_prev
+        else:
+            x0 = x_prev
+        refs = []
+        if p.reference in ("first", "both"):
+            refs.append(self._first)
+        if p.reference in ("previous", "both") and prev_frame is not None:
+            refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step))
+        x, cost = track_frame(self._model, refs, frame, x0, x_prev, p)
+        self._before_prev = x_prev
+        pixels = sum(len(r.intensity) for r in refs)
+        return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1)}

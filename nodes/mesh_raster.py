@@ -1,0 +1,122 @@
+"""Pixel–triangle tables and bilinear sampling for photometric mesh tracking.
+
+A pixel table lists every pixel centre covered by a mesh, the triangle it
+falls in and its barycentric coordinates; with it, the warped position of
+every pixel under new vertex positions is one matrix product, and one
+vectorised gather samples the next image there (SPEC §2.3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import scipy.sparse as sp
+from matplotlib.tri import Triangulation
+
+from nodes.geometry import cross2
+
+
+@dataclass
+class PixelTable:
+    """Covered pixels of a mesh, sorted by triangle.
+
+    Attributes
+    ----------
+    xy : ndarray, (N, 2) float64
+        Pixel centres, px.
+    triangle : ndarray, (N,) int64
+        Triangle of each pixel (non-decreasing).
+    bary : ndarray, (N, 3) float64
+        Barycentric coordinates of each pixel in its triangle.
+    starts : ndarray, (F,) int64
+        First row of each triangle (for ``np.add.reduceat``); triangles that
+        cover no pixel centre have ``counts == 0``.
+    counts : ndarray, (F,) int64
+        Pixels per triangle.
+    """
+
+    xy: np.ndarray
+    triangle: np.ndarray
+    bary: np.ndarray
+    starts: np.ndarray
+    counts: np.ndarray
+    interpolation: sp.csr_matrix
+
+    def warp(self, vertices: np.ndarray) -> np.ndarray:
+        """(N, 2) positions of the pixels under new (V, 2) vertex positions, px."""
+        return self.interpolation @ np.asarray(vertices, np.float64)
+
+    def per_triangle(self, values: np.ndarray) -> np.ndarray:
+        """Sum (N, ...) per-pixel values per triangle → (F, ...); empty triangles give 0."""
+        out = np.zeros((len(self.counts), *values.shape[1:]), values.dtype)
+        nonempty = self.counts > 0
+        if nonempty.any():
+            out[nonempty] = np.add.reduceat(values, self.starts[nonempty], axis=0)
+        return out
+
+
+def barycentric(xy: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(N, 3) barycentric coordinates of (N, 2) points in (N, 3, 2) triangles."""
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    area = cross2(b - a, c - a)
+    l1 = cross2(xy - a, c - a) / area
+    l2 = cross2(b - a, xy - a) / area
+    return np.stack([1 - l1 - l2, l1, l2], axis=1)
+
+
+def pixel_table(vertices: np.ndarray, triangles: np.ndarray, shape: tuple[int, int],
+                step: int = 1) -> PixelTable:
+    """The pixel table of a mesh over an image of ``shape`` (H, W).
+
+    Pixel centres inside the image and inside a triangle are kept (found with
+    matplotlib's trapezoid-map triangle finder, vectorised over pixels);
+    ``step`` > 1 keeps every ``step``-th pixel in x and y.
+    """
+    v = np.asarray(vertices, np.float64)
+    h, w = shape
+    x0, y0 = np.floor(np.maximum(v.min(axis=0), 0)).astype(int)
+    x1, y1 = np.ceil(np.minimum(v.max(axis=0), [w - 1, h - 1])).astype(int)
+    gy, gx = np.mgrid[y0 : y1 + 1 : step, x0 : x1 + 1 : step]
+    gx, gy = gx.ravel().astype(np.float64), gy.ravel().astype(np.float64)
+    try:
+        tri = Triangulation(v[:, 0], v[:, 1], triangles).get_trifinder()(gx, gy)
+    except RuntimeError:
+        tri = _rasterise(v, triangles, (x0, y0, x1, y1))[::step, ::step].ravel()
+    keep = tri >= 0
+    xy = np.c_[gx[keep], gy[keep]]
+    tri = tri[keep].astype(np.int64)
+    order = np.argsort(tri, kind="stable")
+    xy, tri = xy[order], tri[order]
+    bary = barycentric(xy, v[triangles[tri]])
+    counts = np.bincount(tri, minlength=len(triangles))
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rows = np.repeat(np.arange(len(xy)), 3)
+    interpolation = sp.csr_matrix((bary.ravel(), (rows, triangles[tri].ravel())),
+                                  shape=(len(xy), len(v)))
+    return PixelTable(xy, tri, bary, starts, counts, interpolation)
+
+
+def _rasterise(v: np.ndarray, triangles: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    """Triangle label per pixel of ``box`` for a folded mesh (later triangles win), -1 outside."""
+    x0, y0, x1, y1 = box
+    labels = np.full((y1 - y0 + 1, x1 - x0 + 1), -1, np.int32)
+    shift = 4
+    corners = np.rint((v[triangles] - [x0, y0]) * (1 << shift)).astype(np.int32)
+    for index, poly in enumerate(corners):
+        cv2.fillConvexPoly(labels, poly, int(index), lineType=cv2.LINE_8, shift=shift)
+    return labels
+
+
+def sample_bilinear(image: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Bilinear samples of an (H, W, C) float32 image at (N, 2) positions → (N, C) float32.
+
+    Positions outside the image take the nearest border value. OpenCV
+    interpolates float32 images in floating point (checked against an exact
+    bilinear formula in the tests).
+    """
+    mx = np.ascontiguousarray(xy[:, :1], np.float32)
+    my = np.ascontiguousarray(xy[:, 1:2], np.float32)
+    out = cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(len(xy), -1)
