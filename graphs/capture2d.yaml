@@ -4,7 +4,7 @@ name: capture2d
 description: video + first-frame points -> tracked face mesh (capture.npz, capture.csv, overlay.mp4)
 inputs:
   video: {required: true, description: "video file, image glob or camera:N"}
-  points: {required: true, description: first-frame landmarks (.pts, .json or .csv; 68 iBUG or 44 points)}
+  points: {required: true, description: "first-frame landmarks (.pts, .json or .csv; 68 iBUG or 44 points)"}
 nodes:
   src:
     type: CameraPair

@@ -22,6 +22,7 @@ YAML::
 from __future__ import annotations
 
 import glob
+import itertools
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -148,9 +149,12 @@ class CameraPair(Source):
                 yield round(t * 1e6), {"frame": Frame(i, t, bgr, fps)}
             return
         right = open_stream(p.right, p.fps, p.max_frames)
-        i = -1
-        for i, ((t, bgr, fps), (_, bgr_r, _)) in enumerate(zip(left, right, strict=False)):
+        for i in itertools.count():
+            a, b = next(left, None), next(right, None)
+            if a is None and b is None:
+                return
+            if a is None or b is None:
+                raise UserError(f"stereo streams cannot be paired: {p.path} and {p.right} have "
+                                f"different lengths (paired {i} frames)")
+            (t, bgr, fps), (_, bgr_r, _) = a, b
             yield round(t * 1e6), {"frame": Frame(i, t, bgr, fps), "right": Frame(i, t, bgr_r, fps)}
-        if next(left, None) is not None or next(right, None) is not None:
-            raise UserError(f"stereo streams cannot be paired: {p.path} and {p.right} have "
-                            f"different lengths (paired {i + 1} frames)")

@@ -1,0 +1,60 @@
+"""CameraPair: real clips, image sequences, corrupt files, stereo pairing."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from nodeflow.errors import UserError
+from nodes.camera_pair import CameraPair
+
+
+def _packets(**params):
+    node = CameraPair("src", CameraPair.Params(**params))
+    node.open()
+    return node, list(node.packets())
+
+
+def test_real_clip_decodes_with_real_timestamps(shared_data):
+    node, packets = _packets(path=str(shared_data / "video" / "single_face.mp4"))
+    assert len(packets) == 72 == node.length()
+    ts = [t for t, _ in packets]
+    assert ts[0] == 0 and abs(ts[1] - 33333) <= 1 and all(np.diff(ts) > 0)
+    frame = packets[5][1]["frame"]
+    assert frame.shape == (360, 640) and frame.index == 5 and frame.gray.dtype == np.float32
+    assert frame.gradients is frame.gradients
+
+
+def test_image_sequence_and_missing_files(tmp_path):
+    for i in range(3):
+        cv2.imwrite(str(tmp_path / f"f{i:02d}.png"), np.full((20, 30, 3), i * 40, np.uint8))
+    _, packets = _packets(path=str(tmp_path / "*.png"), fps=10)
+    assert [t for t, _ in packets] == [0, 100000, 200000]
+    with pytest.raises(UserError, match="no image matches"):
+        _packets(path=str(tmp_path / "*.jpg"))
+    with pytest.raises(UserError, match="video file not found"):
+        _packets(path=str(tmp_path / "missing.mp4"))
+    (tmp_path / "f01.png").write_bytes(b"garbage")
+    with pytest.raises(UserError, match=r"cannot read image .*f01\.png"):
+        _packets(path=str(tmp_path / "*.png"))
+
+
+def test_corrupt_video_is_a_clear_error(tmp_path):
+    bad = tmp_path / "corrupt.mp4"
+    bad.write_bytes(b"\x00\x00\x00\x18ftypmp42" + b"\x17" * 5000)
+    with pytest.raises(UserError, match=r"corrupt\.mp4"):
+        _packets(path=str(bad))
+
+
+def test_stereo_pairs_and_length_mismatch(tmp_path):
+    for side, n in (("l", 3), ("r", 2)):
+        for i in range(n):
+            cv2.imwrite(str(tmp_path / f"{side}{i}.png"), np.zeros((8, 8, 3), np.uint8))
+    node = CameraPair("src", CameraPair.Params(path=str(tmp_path / "l*.png"), right=str(tmp_path / "r*.png")))
+    node.open()
+    packets = node.packets()
+    first = next(packets)[1]
+    assert set(first) == {"frame", "right"}
+    with pytest.raises(UserError, match="different lengths"):
+        list(packets)

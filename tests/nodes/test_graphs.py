@@ -1,0 +1,40 @@
+"""The shipped graphs validate, and the demo runs end to end with its outputs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from nodeflow.graph import load_graph
+from nodeflow.runs import run_graph
+
+GRAPHS = Path(__file__).resolve().parents[2] / "graphs"
+
+
+def test_shipped_graphs_validate(tmp_path):
+    pts = tmp_path / "p.json"
+    pts.write_text(json.dumps({"points": [[1.0, 1.0]] * 68}))
+    load_graph(GRAPHS / "demo.yaml")
+    load_graph(GRAPHS / "capture2d.yaml", inputs={"video": "clip.mp4", "points": str(pts)})
+    load_graph(GRAPHS / "example.yaml")
+
+
+def test_demo_runs_and_writes_capture_outputs(tmp_path):
+    graph = load_graph(GRAPHS / "demo.yaml", inputs={"frames": 12}, out_dir=tmp_path)
+    outcome = run_graph(graph, tmp_path, progress=False)
+    assert outcome.status == "ok", outcome.error
+    cap = np.load(tmp_path / "capture.npz")
+    t = cap["vertices"].shape[0]
+    assert t == 12 and cap["vertices"].dtype == np.float32 and cap["valid"].all()
+    assert cap["feature_points"].shape == (12, 44, 2) and cap["triangles"].shape[1] == 3
+    np.testing.assert_array_equal(cap["frame_index"], np.arange(12))
+    rows = (tmp_path / "capture.csv").read_text().splitlines()
+    assert len(rows) == 13 and rows[0].startswith("frame,time_s,valid,x0,y0")
+    video = cv2.VideoCapture(str(tmp_path / "overlay.mp4"))
+    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 12
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["vertex_error_px"]["median"] < 0.5
+    assert any("vertex error median" in line for line in outcome.report)

@@ -1,0 +1,83 @@
+"""LMMeshTracker: zero motion, a known warp, every variant runs, eq. 4 gradient."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from nodes.delaunay import build_mesh
+from nodes.lm_mesh_tracker import LMMeshTracker, LMParams, MeshModel
+from nodes.markup import load_markup
+from nodes.synthetic_face import SyntheticFace
+from nodes.types import Frame
+
+
+@pytest.fixture(scope="module")
+def scene():
+    src = SyntheticFace("s", SyntheticFace.Params(frames=1, noise=0.5, brightness=0))
+    src.open()
+    _, out = next(iter(src.packets()))
+    pts = load_markup("capture44").select(out["landmarks"])
+    return out["frame"], build_mesh(pts, load_markup("capture44"), 250)
+
+
+def _warped(frame: Frame, a: np.ndarray) -> Frame:
+    img = cv2.warpAffine(frame.bgr, a, frame.bgr.shape[1::-1], flags=cv2.INTER_CUBIC,
+                         borderMode=cv2.BORDER_REFLECT)
+    return Frame(1, 1 / 30, img)
+
+
+def _track(params, frame0, mesh, frame1, guess):
+    lm = LMMeshTracker("lm", params)
+    lm.open()
+    v0 = lm.process(0, frame=frame0, mesh=mesh)["vertices"]
+    return lm.process(1, frame=frame1, mesh=mesh, guess=guess, prev_frame=frame0, prev_vertices=v0)
+
+
+def test_zero_motion_gives_zero_displacement(scene):
+    frame, mesh = scene
+    out = _track(LMParams(), frame, mesh, Frame(1, 1 / 30, frame.bgr.copy()), mesh.vertices)
+    assert np.abs(out["vertices"] - mesh.vertices).max() < 1e-3
+
+
+@pytest.mark.parametrize("data_term", ["per_pixel", "normalised"])
+@pytest.mark.parametrize("reference", ["first", "both"])
+def test_known_affine_warp_is_tracked_from_a_rough_guess(scene, data_term, reference):
+    frame, mesh = scene
+    a = np.float32([[1.01, 0.01, 1.6], [-0.008, 0.995, -1.1]])
+    frame1 = _warped(frame, a)
+    truth = mesh.vertices @ a[:, :2].T + a[:, 2]
+    rough = truth + np.random.default_rng(0).normal(0, 0.5, truth.shape).astype(np.float32)
+    out = _track(LMParams(data_term=data_term, reference=reference, iterations=10), frame, mesh,
+                 frame1, rough)
+    err = np.linalg.norm(out["vertices"] - truth, axis=1)
+    assert np.median(err) < 0.1 and np.percentile(err, 95) < 0.35
+    assert np.median(np.linalg.norm(rough - truth, axis=1)) > 0.5
+
+
+@pytest.mark.parametrize("variant", [dict(data_term="triangle_sum"), dict(smoothness="eq4"),
+                                     dict(reference="previous"), dict(initial_guess="zero"),
+                                     dict(initial_guess="previous_velocity"), dict(photometric=False)])
+def test_every_variant_runs_and_improves_on_the_guess(scene, variant):
+    frame, mesh = scene
+    a = np.float32([[1, 0, 0.8], [0, 1, 0.4]])
+    truth = mesh.vertices + a[:, 2]
+    guess = mesh.vertices + np.float32([0.3, 0.1])
+    out = _track(LMParams(**variant), frame, mesh, _warped(frame, a), guess)
+    err = np.median(np.linalg.norm(out["vertices"] - truth, axis=1))
+    start = np.median(np.linalg.norm(guess - truth, axis=1))
+    assert err < start
+
+
+def test_eq4_gradient_matches_finite_differences(scene):
+    _, mesh = scene
+    model = MeshModel(mesh)
+    d = np.random.default_rng(2).normal(0, 0.5, (mesh.n_vertices, 2))
+    cost, grad, _ = model.smoothness(d, "eq4", 0.05)
+    e = 1e-6
+    for k in (0, 7, 101):
+        dd = d.copy().ravel()
+        dd[k] += e
+        num = (model.smoothness(dd.reshape(-1, 2), "eq4", 0.05)[0] - cost) / e
+        assert abs(num - 2 * grad[k]) < 1e-3 * max(1.0, abs(num))
