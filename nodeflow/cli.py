@@ -73,6 +73,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-cache", action="store_true", help="batch mode without the cache")
     run.add_argument("--strict", action="store_true", help="type-check every packet")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--threads", type=int, default=1, metavar="N",
+                     help="BLAS/OpenMP threads during the run (default 1; 0 = the libraries' default)")
 
     val = sub.add_parser("validate", help="check a graph and list every problem")
     _add_graph_args(val)
@@ -121,7 +123,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out_dir = args.out or Path("runs") / graph.spec.name
     if args.out is None:
         graph = load_graph(args.graph, inputs, args.set, out_dir)
-    outcome = run_graph(graph, out_dir, args.mode, cache, progress, args.strict, args.profile)
+    outcome = run_graph(graph, out_dir, args.mode, cache, progress, args.strict, args.profile,
+                        args.threads or None)
     if args.profile and outcome.profiler is not None:
         print(outcome.profiler.table())
     if outcome.batch is not None:

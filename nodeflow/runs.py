@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import glob
 import json
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from nodeflow.batch import BatchResult, BatchRunner
@@ -53,7 +55,8 @@ class RunOutcome:
 
 def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
               cache: Cache | None = None, progress: bool | None = None,
-              strict: bool = False, profile_json: bool = False) -> RunOutcome:
+              strict: bool = False, profile_json: bool = False,
+              threads: int | None = 1) -> RunOutcome:
     """Run ``graph`` into ``out_dir`` and write its manifest.
 
     Parameters
@@ -71,6 +74,11 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
         Check every packet against its port type.
     profile_json : bool
         Also write the profile as ``profile.json``.
+    threads : int or None
+        Threads of the BLAS / OpenMP libraries during the run (via
+        threadpoolctl). 1 by default: nodes work on small arrays, where extra
+        BLAS threads only contend for the cores (3x slower seen on 2 cores),
+        and many-clip runs parallelise over clips instead. None leaves them.
 
     Returns
     -------
@@ -86,7 +94,9 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     outcome = RunOutcome("ok", EXIT_OK, out_dir, profiler=profiler, written=run.written,
                          report=run.report)
     cache_status = None
+    limiter = threadpool_limits(limits=threads) if threads is not None else nullcontext()
     try:
+        limiter.__enter__()
         if mode == "stream":
             runner = StreamRunner(graph, run, profiler, strict)
             bar = tqdm(total=runner.total(), unit="frame", desc=graph.spec.name,
@@ -109,6 +119,7 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     except NodeflowError as exc:
         outcome.status, outcome.exit_code, outcome.error = "failed", exc.exit_code, str(exc)
     finally:
+        limiter.__exit__(None, None, None)
         profiler.finish()
         summary = profiler.summary()
         if profile_json:

@@ -94,22 +94,33 @@ def frame_stack(frame: Frame) -> np.ndarray:
 class Reference:
     """A reference image with the pixel table of the mesh on it.
 
-    ``bary_pairs`` (N, 6) holds the products β_k β_m (k ≤ m) used by the
-    normal equations.
+    The per-triangle sums the normal equations need are sparse products
+    prepared here once: ``sum_matrix`` (F, N) sums pixels per triangle,
+    ``bary_matrix`` (3F, N) weights them by β_k, ``pair_matrix`` (6F, N) by
+    β_k β_m (k ≤ m).
     """
 
     table: PixelTable
     intensity: np.ndarray
-    bary_pairs: np.ndarray
+    sum_matrix: sp.csr_matrix
+    bary_matrix: sp.csr_matrix
+    pair_matrix: sp.csr_matrix
 
 
 def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
                    step: int = 1) -> Reference:
     table = pixel_table(vertices, triangles, frame.shape, step)
     ij = table.xy.astype(np.intp)
-    b = table.bary
-    pairs = np.stack([b[:, k] * b[:, m] for k, m in _PAIRS], axis=1)
-    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), pairs)
+    b, tri = table.bary, table.triangle
+    n, f = len(tri), len(triangles)
+    cols = np.arange(n)
+    ones = sp.csr_matrix((np.ones(n), (tri, cols)), shape=(f, n))
+    bary = sp.csr_matrix((b.T.ravel(), ((np.arange(3)[:, None] * f + tri).ravel(), np.tile(cols, 3))),
+                         shape=(3 * f, n))
+    pairs = np.stack([b[:, k] * b[:, m] for k, m in _PAIRS])
+    pair = sp.csr_matrix((pairs.ravel(), ((np.arange(6)[:, None] * f + tri).ravel(), np.tile(cols, 6))),
+                         shape=(6 * f, n))
+    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair)
 
 
 class MeshModel:
@@ -136,30 +147,42 @@ class MeshModel:
         self.umbrella = sp.kron(umbrella, sp.identity(2), format="csr")
         self.umbrella_h = (self.umbrella.T @ self.umbrella).tocsr()
         self.smooth_trace = float(self.umbrella_h.diagonal().mean())
-        pattern = sp.coo_matrix((np.ones(len(self.block_rows)), (self.block_rows, self.block_cols)),
-                                shape=(self.n, self.n)).tocsr() + self.umbrella_h
+        ring = abs(umbrella)
+        pattern = sp.kron((ring.T @ ring).tocsr(), np.ones((2, 2)), format="csr")
         self.order = reverse_cuthill_mckee(pattern.tocsr(), symmetric_mode=True)
         self.rank = np.empty_like(self.order)
         self.rank[self.order] = np.arange(self.n)
         permuted = pattern[self.order][:, self.order].tocoo()
         self.bandwidth = int(np.abs(permuted.row - permuted.col).max())
 
-    def solve(self, h: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
-        """Solve the symmetric positive definite system ``h x = rhs`` (banded Cholesky in RCM order)."""
-        coo = h.tocoo()
-        i, j = self.rank[coo.row], self.rank[coo.col]
+        self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
+        self.umbrella_bands = self.to_bands(self.umbrella_h)
+
+    def _band_slots(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Which (row, col) entries lie in the upper band, and their flat index in the band array."""
+        i, j = self.rank[rows], self.rank[cols]
         upper = i <= j
-        u = self.bandwidth
-        bands = np.zeros((u + 1, self.n))
-        np.add.at(bands, (u + i[upper] - j[upper], j[upper]), coo.data[upper])
+        return upper, (self.bandwidth + i[upper] - j[upper]) * self.n + j[upper]
+
+    def blocks_to_bands(self, blocks: np.ndarray) -> np.ndarray:
+        """(F, 6, 6) triangle blocks → (bandwidth + 1, n) upper band storage in RCM order."""
+        flat = np.bincount(self._block_slots, weights=blocks.ravel()[self._block_upper],
+                           minlength=(self.bandwidth + 1) * self.n)
+        return flat.reshape(self.bandwidth + 1, self.n)
+
+    def to_bands(self, h: sp.spmatrix) -> np.ndarray:
+        """A sparse symmetric matrix with this mesh's pattern → upper band storage."""
+        coo = h.tocoo()
+        upper, slots = self._band_slots(coo.row, coo.col)
+        flat = np.bincount(slots, weights=coo.data[upper], minlength=(self.bandwidth + 1) * self.n)
+        return flat.reshape(self.bandwidth + 1, self.n)
+
+    def solve(self, bands: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve the SPD system in band storage for ``rhs`` in natural order (banded Cholesky)."""
         x = solveh_banded(bands, rhs[self.order], check_finite=False)
         out = np.empty_like(x)
         out[self.order] = x
         return out
-
-    def blocks_to_matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
-        return sp.coo_matrix((blocks.ravel(), (self.block_rows, self.block_cols)),
-                             shape=(self.n, self.n)).tocsr()
 
     def smoothness(self, d: np.ndarray, form: str, eps: float) -> tuple[float, np.ndarray, sp.csr_matrix]:
         """Cost, gradient (n,) and Gauss–Newton Hessian of E_smooth at displacement (V, 2)."""
@@ -191,6 +214,11 @@ def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
     return out.reshape(f, 6, 6)
 
 
+def _per_vertex(stacked: np.ndarray, f: int) -> np.ndarray:
+    """(3F, 2) sums Σ β_k · v_a → (F, 6) in dof order 2k + a."""
+    return stacked.reshape(3, f, 2).transpose(1, 0, 2).reshape(f, 6)
+
+
 def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
                kind: str, photometric: bool) -> tuple[float, np.ndarray, np.ndarray]:
     """Cost, gradient (n,) and per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions."""
@@ -198,8 +226,7 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
     f = len(model.mesh.triangles)
     cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
     for ref in refs:
-        tab = ref.table
-        s = sample_bilinear(stack, tab.warp(x)).astype(np.float64)
+        s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
         value = s[:, 0]
         gain, bias = 1.0, 0.0
         if photometric and len(value) > 2:
@@ -209,24 +236,22 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
             bias = im - gain * vm
         r = ref.intensity - (gain * value + bias)
         g = gain * s[:, 1:]
-        b = tab.bary
+        u_sum = _per_vertex(ref.bary_matrix @ g, f)
         if kind == "triangle_sum":
-            scale = 1.0 / max(float(tab.counts[tab.counts > 0].mean()), 1.0)
-            u = (g[:, None, :] * b[:, :, None]).reshape(-1, 6)
-            ut = tab.per_triangle(u) * scale
-            rt = tab.per_triangle(r) * scale
+            counts = ref.table.counts
+            scale = 1.0 / max(float(counts[counts > 0].mean()), 1.0)
+            ut = u_sum * scale
+            rt = (ref.sum_matrix @ r) * scale
             cost += float(rt @ rt)
             blocks += ut[:, :, None] * ut[:, None, :]
             gt = -ut * rt[:, None]
         else:
-            gg = np.c_[g[:, 0] ** 2, g[:, 0] * g[:, 1], g[:, 1] ** 2]
-            moments = tab.per_triangle((ref.bary_pairs[:, :, None] * gg[:, None, :]).reshape(-1, 18))
-            block = _blocks_from_moments(moments.reshape(f, 6, 3))
-            u_sum = tab.per_triangle((g[:, None, :] * b[:, :, None]).reshape(-1, 6))
-            gt = -tab.per_triangle((g[:, None, :] * (b * r[:, None])[:, :, None]).reshape(-1, 6))
+            gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
+            block = _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
+            gt = -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f)
             if kind == "normalised":
-                n_t = np.maximum(tab.counts, 1).astype(np.float64)
-                r_sum = tab.per_triangle(r)
+                n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
+                r_sum = ref.sum_matrix @ r
                 block -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
                 gt += u_sum * (r_sum / n_t)[:, None]
                 cost += float(r @ r - (r_sum**2 / n_t).sum())
@@ -242,27 +267,30 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, x0: np.nd
     """Refine (V, 2) positions ``x0`` by Levenberg–Marquardt; returns (positions, final cost)."""
     x = np.asarray(x0, np.float64).copy()
     x_prev = np.asarray(x_prev, np.float64)
+    u = model.bandwidth
 
-    def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, sp.csr_matrix]:
+    def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         cost, grad, blocks = data_terms(model, refs, frame, pos, params.data_term, params.photometric)
-        h = model.blocks_to_matrix(blocks)
+        bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
-            scale = params.lam * max(float(h.diagonal().mean()), 1e-12) / model.smooth_trace
+            scale = params.lam * max(float(bands[u].mean()), 1e-12) / model.smooth_trace
             sc, sg, sh = model.smoothness(pos - x_prev, params.smoothness, params.eps)
-            cost, grad, h = cost + scale * sc, grad + scale * sg, h + scale * sh
-        return cost, grad, h
+            smooth = model.umbrella_bands if params.smoothness == "vector" else model.to_bands(sh)
+            cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
+        return cost, grad, bands
 
-    cost, grad, h = evaluate(x)
+    cost, grad, bands = evaluate(x)
     mu = 1e-3
     for _ in range(params.iterations):
-        diag = h.diagonal()
+        diag = bands[u]
         floor = 1e-9 * max(float(diag.max()), 1.0)
-        a = h + sp.diags(mu * np.maximum(diag, floor) + floor)
-        step = model.solve(a, -grad).reshape(-1, 2)
+        damped = bands.copy()
+        damped[u] = diag + mu * np.maximum(diag, floor) + floor
+        step = model.solve(damped, -grad).reshape(-1, 2)
         candidate = x + step
-        new_cost, new_grad, new_h = evaluate(candidate)
+        new_cost, new_grad, new_bands = evaluate(candidate)
         if new_cost < cost:
-            x, cost, grad, h = candidate, new_cost, new_grad, new_h
+            x, cost, grad, bands = candidate, new_cost, new_grad, new_bands
             mu = max(mu * 0.3, 1e-7)
             if np.abs(step).max() < params.tolerance:
                 break
