@@ -46,11 +46,12 @@ class LKParams(BaseModel):
     iterations: int = Field(30, ge=1, description="LK iterations per level")
     epsilon: float = Field(0.01, gt=0, description="LK convergence threshold, px")
     fb_sigma: float = Field(0.5, gt=0, description="forward-backward error giving confidence e^-1/2, px")
+    search_margin: int = Field(40, ge=0, description="largest motion searched beyond the pyramid, px")
 
 
 def track_points(prev: Frame, cur: Frame, points: np.ndarray, groups: list[str],
                  params: LKParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Track (N, 2) points from ``prev`` to ``cur``.
+    """Track (N, 2) points from ``prev`` to ``cur`` (on a crop around them, for speed).
 
     Returns
     -------
@@ -62,7 +63,15 @@ def track_points(prev: Frame, cur: Frame, points: np.ndarray, groups: list[str],
         Forward–backward error, px (inf where LK failed).
     """
     pts = np.ascontiguousarray(points, np.float32).reshape(-1, 1, 2)
-    pyr_prev, pyr_cur = prev.gray_u8, cur.gray_u8
+    win_max = max([*params.default_window, *(max(w) for w in params.windows.values())])
+    margin = int(win_max + params.search_margin)
+    h, w = cur.shape
+    x0, y0 = np.maximum(np.floor(pts.reshape(-1, 2).min(axis=0)).astype(int) - margin, 0)
+    x1, y1 = np.minimum(np.ceil(pts.reshape(-1, 2).max(axis=0)).astype(int) + margin + 1, [w, h])
+    offset = np.float32([x0, y0])
+    pyr_prev = prev.gray_u8[y0:y1, x0:x1]
+    pyr_cur = cur.gray_u8[y0:y1, x0:x1]
+    pts = pts - offset
     criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, params.iterations, params.epsilon)
     out = pts.copy()
     fb = np.full(len(pts), np.inf, np.float32)
@@ -78,7 +87,7 @@ def track_points(prev: Frame, cur: Frame, points: np.ndarray, groups: list[str],
         out[idx[ok]] = fwd[ok]
         fb[idx[ok]] = np.linalg.norm((back - pts[idx])[ok, 0], axis=1)
     confidence = np.exp(-0.5 * (fb / params.fb_sigma) ** 2).astype(np.float32)
-    return out.reshape(-1, 2), confidence, fb
+    return out.reshape(-1, 2) + offset, confidence, fb
 
 
 class LKTracker(Node):

@@ -28,6 +28,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+import scipy.sparse as sp
 from pydantic import BaseModel, ConfigDict, Field
 from scipy import ndimage
 
@@ -40,6 +41,25 @@ from nodes.types import FRAME, Frame
 
 ASTRONAUT_LANDMARKS = Path(__file__).parent / "data" / "astronaut_68.json"
 GRID_STEP = 4
+
+
+def spline_matrix(coords: np.ndarray, n: int) -> sp.csr_matrix:
+    """(len(coords), n) cubic B-spline interpolation weights at fractional node ``coords``.
+
+    Applied to B-spline coefficients (``ndimage.spline_filter``) along one
+    axis it interpolates like ``map_coordinates(order=3)``; separable, so a
+    full frame costs two sparse products. Nodes beyond the ends are clamped.
+    """
+    base = np.floor(coords).astype(int)
+    rows, cols, vals = [], [], []
+    for k in range(-1, 3):
+        t = np.abs(coords - (base + k))
+        w = np.where(t < 1, 2 / 3 - t**2 + t**3 / 2, np.where(t < 2, (2 - t) ** 3 / 6, 0.0))
+        rows.append(np.arange(len(coords)))
+        cols.append(np.clip(base + k, 0, n - 1))
+        vals.append(w)
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(len(coords), n))
 
 
 @dataclass(frozen=True)
@@ -131,7 +151,8 @@ class SyntheticFace(Source):
         fy, fx = np.mgrid[0 : p.height, 0 : p.width].astype(np.float64)
         self._pixels = np.stack([fx, fy], axis=-1)
         offset = GRID_STEP / 2 - 0.5
-        self._fine_in_coarse = [(fy - offset) / GRID_STEP, (fx - offset) / GRID_STEP]
+        self._spline_y = spline_matrix((np.arange(p.height) - offset) / GRID_STEP, len(ys))
+        self._spline_x = spline_matrix((np.arange(p.width) - offset) / GRID_STEP, len(xs)).T.tocsr()
 
     def length(self) -> int:
         return self.params.frames
@@ -151,8 +172,8 @@ class SyntheticFace(Source):
         u = m.undo_head(self._pixels.reshape(-1, 2), t).reshape(h, w, 2)
         uc = m.undo_head(self._coarse, t)
         correction = (m.solve_expression(uc, t) - uc).reshape(*self._coarse_shape, 2)
-        fine = np.stack([ndimage.map_coordinates(correction[..., k], self._fine_in_coarse, order=3,
-                                                 mode="nearest") for k in range(2)], axis=-1)
+        fine = np.stack([self._spline_y @ (ndimage.spline_filter(correction[..., k], 3, mode="nearest")
+                                           @ self._spline_x) for k in range(2)], axis=-1)
         q = u + fine
         return q[..., 0].astype(np.float32), q[..., 1].astype(np.float32)
 
@@ -166,7 +187,7 @@ class SyntheticFace(Source):
         offset = 4.0 * p.brightness / 0.06 * np.sin(2 * np.pi * 1.3 * t / n) if p.brightness else 0.0
         img = img * gain + offset
         if p.noise > 0:
-            img += rng.normal(0.0, p.noise, img.shape).astype(np.float32)
+            img += p.noise * rng.standard_normal(img.shape, dtype=np.float32)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
     def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
