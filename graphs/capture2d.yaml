@@ -1,20 +1,24 @@
-# Monocular capture of a clip, from first-frame points given in a file.
-#   nodeflow run graphs/capture2d.yaml -i video=CLIP.mp4 -i points=FIRST.pts -o OUT
+# Monocular capture of any clip: the face is detected on the first frame (or
+# its points are read from a file), tracked, declared lost when tracking
+# fails, and re-detected until it comes back.
+#   nodeflow run graphs/capture2d.yaml -i video=CLIP.mp4 [-i points=FIRST.pts] -o OUT
 name: capture2d
-description: video + first-frame points -> tracked face mesh (capture.npz, capture.csv, overlay.mp4)
+description: video -> tracked face mesh (capture.npz, capture.csv, overlay.mp4, metrics.json)
 inputs:
   video: {required: true, description: "video file, image glob or camera:N"}
-  points: {required: true, description: "first-frame landmarks (.pts, .json or .csv; 68 iBUG or 44 points)"}
+  points: {default: null, description: "first-frame points (.pts, .json or .csv; 68 iBUG or 44) instead of the detector"}
+  vertices: {default: 300, description: approximate mesh vertex count}
 nodes:
   src:
     type: CameraPair
     params: {path: "${video}"}
   init:
-    type: LandmarksFile
-    params: {path: "${points}"}
-    inputs: {frame: src.frame}
+    type: DetectorInit
+    params: {points: "${points}"}
+    inputs: {frame: src.frame, redetect: capture.lost@prev}
   capture:
     include: capture_core.yaml
+    with: {vertices: "${vertices}"}
     inputs: {frame: src.frame, init: init.points}
   metrics:
     type: Metrics

@@ -1,6 +1,7 @@
 # The monocular capture chain (SPEC §1-2), included by capture2d.yaml and demo.yaml:
 # feature points by LK + particle filter, a Delaunay mesh on the first frame,
-# the Laplacian initial guess and the Levenberg-Marquardt mesh tracker.
+# the Laplacian initial guess, the Levenberg-Marquardt mesh tracker, and the
+# monitor that withholds the mesh once the face is lost.
 name: capture_core
 description: LK + ParticleFilter + LaplacianInit + LMMeshTracker on one view
 inputs:
@@ -42,9 +43,16 @@ nodes:
   features:
     type: FeatureVertices
     inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices}
+  monitor:
+    type: TrackingMonitor
+    inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices, residual: lm.residual,
+             confidence: lk.confidence}
 outputs:
   mesh: mesh.mesh
-  vertices: lm.vertices
+  vertices: monitor.valid_vertices
+  valid: monitor.valid
+  lost: monitor.lost
+  raw_vertices: lm.vertices
   guess: guess.vertices
   feature_points: features.points
   lk_points: lk.points

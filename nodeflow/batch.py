@@ -184,8 +184,13 @@ class BatchRunner:
                         consumers[ref] -= 1
                         if consumers[ref] == 0 and ref not in keep:
                             streams.pop(ref, None)
+        except BaseException:
+            close_nodes(opened, raise_first=False)
+            self.profiler.finish()
+            raise
+        try:
+            close_nodes(opened, raise_first=True)
         finally:
-            close_nodes(opened)
             self.profiler.finish()
         outputs = {name: streams.get(ref, Stream()) for name, ref in g.outputs.items()}
         return BatchResult(outputs, status, dict(self.keys))

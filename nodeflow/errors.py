@@ -80,16 +80,19 @@ class UserError(NodeflowError):
 class NodeFailed(NodeflowError):
     """A node raised while processing; carries the node id, its type and the timestamp."""
 
-    def __init__(self, node_id: str, node_type: str, timestamp: int | None, cause: BaseException):
+    def __init__(self, node_id: str, node_type: str, timestamp: int | None, cause: BaseException,
+                 phase: str = "opening"):
         self.node_id = node_id
         self.node_type = node_type
         self.timestamp = timestamp
         self.cause = cause
         self.exit_code = getattr(cause, "exit_code", EXIT_RUNTIME)
-        when = "while opening" if timestamp is None else f"at timestamp {timestamp}"
-        super().__init__(
-            f"node '{node_id}' ({node_type}) failed {when}: {type(cause).__name__}: {cause}"
-        )
+        when = f"while {phase}" if timestamp is None else f"at timestamp {timestamp}"
+        if isinstance(cause, UserError):
+            text = f"{cause} (node '{node_id}', {node_type}, {when})"
+        else:
+            text = f"node '{node_id}' ({node_type}) failed {when}: {type(cause).__name__}: {cause}"
+        super().__init__(text)
 
 
 def suggest(name: str, candidates: Iterable[str]) -> str | None:

@@ -69,15 +69,22 @@ def open_node(graph: CompiledGraph, instances: dict[str, Node], statics: StaticS
         raise NodeFailed(node_id, node.type_name, None, exc) from exc
 
 
-def close_nodes(instances: Iterable[Node]) -> list[str]:
-    """Close every node (also after errors); return messages of those whose close failed."""
-    failures = []
+def close_nodes(instances: Iterable[Node], raise_first: bool) -> None:
+    """Close every node (also after errors, so files are flushed).
+
+    With ``raise_first``, the first node whose ``close()`` raised is reported
+    as :class:`NodeFailed` once all are closed (a node may report a result of
+    the whole run there, such as "no face in the clip"); otherwise close
+    errors give way to the error already being handled.
+    """
+    failures: list[NodeFailed] = []
     for node in instances:
         try:
             node.close()
         except Exception as exc:
-            failures.append(f"node '{node.id}' ({node.type_name}) failed to close: {exc}")
-    return failures
+            failures.append(NodeFailed(node.id, node.type_name, None, exc, phase="closing"))
+    if failures and raise_first:
+        raise failures[0]
 
 
 def slot_map(graph: CompiledGraph) -> dict[tuple[str, str], int]:

@@ -255,7 +255,7 @@ class _Builder:
                              node=full_id)
                 continue
             if "include" in entry:
-                self._include(full_id, entry, loc, path, prefix, stream_refs, stack, base_scope)
+                self._include(full_id, entry, loc, path, prefix, stream_refs, stack, base_scope, scope)
             else:
                 self._node(full_id, entry, loc, prefix, stream_refs, scope)
 
@@ -363,6 +363,7 @@ class _Builder:
         stream_refs: dict[str, Ref],
         stack: tuple[Path, ...],
         base_scope: dict[str, Any],
+        scope: dict[str, Any],
     ) -> None:
         fname = loc.file
         for key in entry:
@@ -379,8 +380,7 @@ class _Builder:
                          f"included graph file not found: {target}", node=full_id)
             return
         with_ = entry.get("with") or {}
-        values = {k: self._substitute(v, base_scope | {"graph_dir": str(path.parent)},
-                                      Location(fname, with_.line_of(k)))
+        values = {k: self._substitute(v, scope, Location(fname, with_.line_of(k)))
                   for k, v in with_.items()} if isinstance(with_, dict) else {}
         value_locations = {k: Location(fname, with_.line_of(k)) for k in values}
         inner_refs: dict[str, Ref] = {}

@@ -139,10 +139,17 @@ class StreamRunner:
                 self.profiler.frame_samples.append(clock() - t0)
                 self.timestamps_done += 1
                 yield ts, {name: values[s] for name, s in out_slots.items() if values[s] is not None}
+        except BaseException:
+            self._shut(raise_close_errors=False)
+            raise
+        self._shut(raise_close_errors=True)
+
+    def _shut(self, raise_close_errors: bool) -> None:
+        for feed in self.feeds:
+            feed.stop()
+        try:
+            close_nodes(self.instances.values(), raise_close_errors)
         finally:
-            for feed in self.feeds:
-                feed.stop()
-            self.close_failures = close_nodes(self.instances.values())
             self.profiler.finish()
 
     def _checked(self, node_id: str, item: Any, last_ts: dict[str, int]) -> tuple[int, dict]:

@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.markup import load_markup
@@ -80,10 +81,14 @@ class CaptureWriter(Node):
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
                 vertices: np.ndarray | None = None) -> None:
         if mesh is not None and self._mesh is None:
-            self._mesh = mesh
             for _ in range(len(self._meta)):
                 self._vertices.append(np.full((mesh.n_vertices, 2), np.nan, np.float32))
-        valid = vertices is not None and mesh is not None and mesh is self._mesh
+        if mesh is not None:
+            if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
+                raise UserError(f"the mesh changed from {self._mesh.n_vertices} to {mesh.n_vertices} "
+                                "vertices mid-clip; capture.npz needs one topology (Delaunay rebuild: false)")
+            self._mesh = mesh
+        valid = vertices is not None and mesh is not None
         if self._mesh is not None:
             nan = np.full((self._mesh.n_vertices, 2), np.nan, np.float32)
             self._vertices.append(vertices if valid else nan)

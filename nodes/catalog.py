@@ -3,6 +3,7 @@
 from nodes.camera_pair import CameraPair
 from nodes.capture_writer import CaptureWriter
 from nodes.delaunay import Delaunay
+from nodes.detector_init import DetectorInit
 from nodes.feature_vertices import FeatureVertices
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
@@ -12,8 +13,10 @@ from nodes.markup_select import MarkupSelect
 from nodes.metrics import Metrics
 from nodes.particle_filter import ParticleFilter
 from nodes.synthetic_face import SyntheticFace
+from nodes.tracking_monitor import TrackingMonitor
 
 __nodeflow_nodes__ = [
-    CameraPair, SyntheticFace, LandmarksFile, MarkupSelect, Delaunay, LKTracker, ParticleFilter,
-    LaplacianInit, LMMeshTracker, FeatureVertices, Metrics, CaptureWriter,
+    CameraPair, SyntheticFace, LandmarksFile, DetectorInit, MarkupSelect, Delaunay, LKTracker,
+    ParticleFilter, LaplacianInit, LMMeshTracker, FeatureVertices, TrackingMonitor, Metrics,
+    CaptureWriter,
 ]

@@ -109,11 +109,28 @@ def _seams(vertices: np.ndarray, n_features: int,
     return (rows + n_features, segments[best[rows]].astype(np.int64), t[rows, best[rows]])
 
 
+def repose(mesh: Mesh, points: np.ndarray) -> Mesh:
+    """The same mesh (triangles, vertex identities) moved so its feature points are at ``points``.
+
+    The other vertices follow by the harmonic deformation of SPEC eq. 9, so a
+    re-detected face keeps the topology and the vertex numbering of the
+    first one and ``capture.npz`` stays one ``(T, V, 2)`` array.
+    """
+    from nodes.laplacian_init import HarmonicSolver
+
+    base = mesh.vertices.astype(np.float64)
+    d = HarmonicSolver(mesh).displacement(np.asarray(points, np.float64) - base[mesh.feature_index])
+    return Mesh((base + d).astype(np.float32), mesh.triangles, mesh.feature_index, mesh.seam_index,
+                mesh.seam_ends, mesh.seam_t)
+
+
 class Delaunay(Node):
     """A uniform triangle mesh over the face region with the feature points as vertices.
 
     Runs when feature points arrive (the first frame, a re-detection) and emits
-    the mesh then; consumers hold it with ``delaunay.mesh@latest``.
+    the mesh then; consumers hold it with ``delaunay.mesh@latest``. After the
+    first mesh, new points re-pose that mesh (same triangles and vertex
+    numbering, :func:`repose`) unless ``rebuild`` is set.
     """
 
     class Params(BaseModel):
@@ -122,13 +139,22 @@ class Delaunay(Node):
         vertices: int = Field(300, ge=50, le=20000, description="approximate vertex count")
         min_angle: float = Field(30.0, ge=10, le=34, description="minimum triangle angle, deg")
         holes: list[str] = Field(default_factory=list, description="markup holes to leave out")
+        rebuild: bool = Field(False, description="triangulate anew on every re-detection")
 
     points = Input(POINTS, description="feature points in markup order, px")
     mesh = Output(MESH, description="vertices (V,2) px, triangles (F,3), feature_index (H,)")
 
     def open(self) -> None:
         self.markup = load_markup(self.params.markup)
+        self.reset()
+
+    def reset(self) -> None:
+        self._first: Mesh | None = None
 
     def process(self, timestamp: int, points: np.ndarray) -> dict[str, Any]:
         p = self.params
-        return {"mesh": build_mesh(points, self.markup, p.vertices, p.min_angle, tuple(p.holes))}
+        if self._first is not None and not p.rebuild:
+            return {"mesh": repose(self._first, points)}
+        mesh = build_mesh(points, self.markup, p.vertices, p.min_angle, tuple(p.holes))
+        self._first = mesh
+        return {"mesh": mesh}

@@ -86,7 +86,7 @@ class Metrics(Node):
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray,
                 truth: Any = None) -> dict[str, Any] | None:
-        if self._mesh is not None and mesh is not self._mesh:
+        if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
             return None
         self._mesh = mesh
         self._tracks.append(vertices)

@@ -136,3 +136,14 @@ def test_back_edge_initial_must_fit_the_port(load, write):
     """, "forward.yaml")
     with pytest.raises(GraphInvalid, match="'initial' applies to back edges and latest"):
         load(forward)
+
+
+def test_include_with_values_see_the_including_graphs_variables(load, write):
+    write(SUB, "sub.yaml")
+    path = write("""
+        inputs: {g: 4.0}
+        nodes:
+          src: {type: Counter, params: {count: 2}}
+          sub: {include: sub.yaml, with: {gain: "${g}"}, inputs: {signal: src.value}}
+    """)
+    assert load(path, inputs={"g": "5"}).nodes["sub/scale"].params.gain == 5.0

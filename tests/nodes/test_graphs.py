@@ -19,6 +19,7 @@ def test_shipped_graphs_validate(tmp_path):
     pts.write_text(json.dumps({"points": [[1.0, 1.0]] * 68}))
     load_graph(GRAPHS / "demo.yaml")
     load_graph(GRAPHS / "capture2d.yaml", inputs={"video": "clip.mp4", "points": str(pts)})
+    load_graph(GRAPHS / "capture2d.yaml", inputs={"video": "clip.mp4"})
     load_graph(GRAPHS / "example.yaml")
 
 
