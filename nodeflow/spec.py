@@ -370,7 +370,8 @@ class _Builder:
             if key not in INCLUDE_KEYS:
                 self.problem(Location(fname, entry.line_of(key)), f"unknown key '{key}' in an include",
                              node=full_id, hint=suggest(key, INCLUDE_KEYS))
-        target = (path.parent / str(entry["include"])).resolve()
+        target = (path.parent / str(self._substitute(entry["include"], scope,
+                                                    Location(fname, entry.line_of("include"))))).resolve()
         if target in stack:
             chain = " -> ".join(p.name for p in (*stack, target))
             self.problem(loc, f"include cycle: {chain}", node=full_id)

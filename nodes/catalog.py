@@ -8,6 +8,7 @@ from nodes.feature_vertices import FeatureVertices
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
 from nodes.lk_tracker import LKTracker
+from nodes.lk_vertex_tracker import LKVertexTracker
 from nodes.lm_mesh_tracker import LMMeshTracker
 from nodes.markup_select import MarkupSelect
 from nodes.metrics import Metrics
@@ -17,6 +18,6 @@ from nodes.tracking_monitor import TrackingMonitor
 
 __nodeflow_nodes__ = [
     CameraPair, SyntheticFace, LandmarksFile, DetectorInit, MarkupSelect, Delaunay, LKTracker,
-    ParticleFilter, LaplacianInit, LMMeshTracker, FeatureVertices, TrackingMonitor, Metrics,
+    ParticleFilter, LaplacianInit, LMMeshTracker, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
     CaptureWriter,
 ]

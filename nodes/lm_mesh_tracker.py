@@ -31,8 +31,9 @@ weighs it like the data term's mean curvature.
 
 State: on a new mesh, the frame it arrives with becomes the reference (its
 pixel table is built once); ``reset()`` forgets it. Initial guess
-(``initial_guess``): the Laplacian guess input, the previous velocity, or the
-previous positions ("zero" motion).
+(``initial_guess``): the Laplacian guess input (or the previous positions
+when they fit better: a jumped feature point must not mislead LM), the
+previous velocity, or the previous positions ("zero" motion).
 
 YAML::
 
@@ -262,10 +263,14 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
     return cost, grad, blocks
 
 
-def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, x0: np.ndarray,
+def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: list[np.ndarray],
                 x_prev: np.ndarray, params: LMParams) -> tuple[np.ndarray, float]:
-    """Refine (V, 2) positions ``x0`` by Levenberg–Marquardt; returns (positions, final cost)."""
-    x = np.asarray(x0, np.float64).copy()
+    """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``.
+
+    Returns (positions, final cost). Starting from the candidate of lowest
+    cost (one evaluation each) keeps a bad initial guess — a feature point
+    that jumped — from leading LM into a wrong local minimum.
+    """
     x_prev = np.asarray(x_prev, np.float64)
     u = model.bandwidth
 
@@ -279,7 +284,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, x0: np.nd
             cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
         return cost, grad, bands
 
-    cost, grad, bands = evaluate(x)
+    evaluated = [(evaluate(np.asarray(s, np.float64)), np.asarray(s, np.float64)) for s in starts]
+    (cost, grad, bands), x = min(evaluated, key=lambda e: e[0][0])
+    x = x.copy()
     mu = 1e-3
     for _ in range(params.iterations):
         diag = bands[u]
@@ -332,17 +339,17 @@ class LMMeshTracker(Node):
             return {"vertices": mesh.vertices.copy(), "residual": 0.0}
         x_prev = np.asarray(prev_vertices, np.float64)
         if p.initial_guess == "laplacian" and guess is not None:
-            x0 = np.asarray(guess, np.float64)
+            starts = [np.asarray(guess, np.float64), x_prev]
         elif p.initial_guess == "previous_velocity" and self._before_prev is not None:
-            x0 = 2 * x_prev - self._before_prev
+            starts = [2 * x_prev - self._before_prev]
         else:
-            x0 = x_prev
+            starts = [x_prev]
         refs = []
         if p.reference in ("first", "both"):
             refs.append(self._first)
         if p.reference in ("previous", "both") and prev_frame is not None:
             refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step))
-        x, cost = track_frame(self._model, refs, frame, x0, x_prev, p)
+        x, cost = track_frame(self._model, refs, frame, starts, x_prev, p)
         self._before_prev = x_prev
         pixels = sum(len(r.intensity) for r in refs)
         return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1)}

@@ -6,8 +6,10 @@ At the end of the run: median and 95th percentile over all frames, NME
 (feature error normalised by the distance between the outer eye corners),
 jitter (mean norm of the second difference of the tracked trajectories) and
 drift (median error over the last tenth of the clip divided by the median
-error at frames 5–15), written to ``metrics.json`` and reported. Without
-ground truth only jitter is computed.
+error at frames 5–15; also the last frame's over frame 10's), and the error
+of the vertices far from every feature point (at least a quarter of the
+eye-corner distance away: cheeks, forehead), written to ``metrics.json``
+and reported. Without ground truth only jitter is computed.
 
 YAML::
 
@@ -47,6 +49,12 @@ def jitter(trajectories: np.ndarray) -> float:
         return float("nan")
     acc = t[2:] - 2 * t[1:-1] + t[:-2]
     return float(np.nanmean(np.linalg.norm(acc, axis=-1)))
+
+
+def last_vs_frame10(per_frame_median: np.ndarray) -> float:
+    """Median vertex error at the last frame / at frame 10 (the issue's drift figure)."""
+    e = np.asarray(per_frame_median, np.float64)
+    return float(e[-1] / e[10]) if len(e) > 11 and e[10] > 0 else float("nan")
 
 
 def drift(per_frame_median: np.ndarray) -> float:
@@ -105,12 +113,19 @@ class Metrics(Node):
             feat = errors[:, self._mesh.feature_index]
             eyes = np.asarray(tracks)[:, self._mesh.feature_index[list(self._eyes)]]
             iod = float(np.median(np.linalg.norm(eyes[:, 0] - eyes[:, 1], axis=-1)))
+            ref = self._mesh.vertices.astype(np.float64)
+            gap = np.linalg.norm(ref[:, None] - ref[None, self._mesh.feature_index], axis=-1).min(axis=1)
+            far = gap >= 0.25 * iod
             out.update({
                 "vertex_error_px": error_summary(errors),
+                "far_vertex_error_px": error_summary(errors[:, far]),
+                "far_vertices": int(far.sum()),
                 "feature_error_px": error_summary(feat),
                 "nme_feature": float(np.median(feat) / iod) if iod > 0 else float("nan"),
                 "interocular_px": iod,
                 "drift": drift(np.median(errors, axis=1)),
+                "last_vs_frame10": last_vs_frame10(np.median(errors, axis=1)),
+                "late_error_px": float(np.median(errors[-max(len(errors) // 10, 1):])),
                 "per_frame_median_px": np.median(errors, axis=1).round(4).tolist(),
             })
         return out

@@ -62,9 +62,12 @@ class PFParams(BaseModel):
     velocity_noise: float = Field(0.4, ge=0, description="dynamics noise on velocity, px/frame²")
     template_size: int = Field(11, ge=3, description="appearance template side, px (odd)")
     search_radius: int = Field(8, ge=1, description="NCC search window half-size, px")
-    sharpness: float = Field(10.0, ge=0, description="appearance likelihood exp(k·(ncc−1)), k")
+    sharpness: float = Field(60.0, ge=0, description="appearance likelihood exp(k·(ncc−1)), k")
     measurement_sigma: float = Field(0.7, gt=0, description="LK measurement sigma at confidence 1, px")
     resample_threshold: float = Field(0.5, gt=0, le=1, description="resample when ESS < share·P")
+    velocity_damping: float = Field(1.0, ge=0, le=1, description="share of the velocity kept per frame")
+    template_update: float = Field(0.0, ge=0, le=1, description="blend of the current patch into the "
+                                   "template per frame (0: the first frame's appearance)")
     seed: int = Field(0, description="random seed (the filter is deterministic given it)")
 
 
@@ -152,6 +155,7 @@ class ParticleFilter(Node):
         p = self.params
         h, n = state.particles.shape[:2]
         parts = state.particles.copy()
+        parts[..., 2:] *= p.velocity_damping
         parts[..., :2] += parts[..., 2:] + self._rng.normal(0, p.position_noise, (h, n, 2))
         parts[..., 2:] += self._rng.normal(0, p.velocity_noise, (h, n, 2))
         z = np.asarray(measurement, np.float64)
@@ -173,6 +177,10 @@ class ParticleFilter(Node):
             parts[low] = np.take_along_axis(parts[low], idx[..., None], axis=1)
             w[low] = 1.0 / n
         match = lookup(maps, origin, estimate[:, None])[:, 0]
+        templates = state.templates
+        if p.template_update > 0:
+            current = patches(frame.gray, estimate, p.template_size)
+            templates = ((1 - p.template_update) * templates + p.template_update * current).astype(np.float32)
         return {"points": estimate.astype(np.float32),
                 "point_confidence": np.clip(match, 0, 1).astype(np.float32),
-                "state_out": ParticleState(parts, w, state.templates)}
+                "state_out": ParticleState(parts, w, templates)}
