@@ -44,7 +44,7 @@ def chain_times(profiler) -> dict:
     total = per_node.sum(axis=0)
     first_work = {nid: float(np.frombuffer(s.samples, np.int64)[0] / 1e6)
                   for nid, s in profiler.nodes.items() if len(s.samples)}
-    others = [s for nid, s in nodes.items() if nid not in CHAIN and len(s.samples) >= n]
+    others = [s for nid, s in nodes.items() if nid not in (*CHAIN, "src") and len(s.samples) >= n]
     other = (np.stack([np.frombuffer(s.samples, np.int64)[-n:] for s in others]).sum(axis=0) / 1e6
              if others else np.zeros(n))
     overhead = frames - total - other

@@ -75,10 +75,9 @@ def track_points(prev: Frame, cur: Frame, points: np.ndarray, groups: list[str],
     criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, params.iterations, params.epsilon)
     out = pts.copy()
     fb = np.full(len(pts), np.inf, np.float32)
-    groups_arr = np.asarray(groups)
-    for group in dict.fromkeys(groups):
-        idx = np.flatnonzero(groups_arr == group)
-        win = tuple(params.windows.get(group, params.default_window))
+    windows = np.array([tuple(params.windows.get(g, params.default_window)) for g in groups])
+    for win in dict.fromkeys(map(tuple, windows.tolist())):
+        idx = np.flatnonzero((windows == win).all(axis=1))
         fwd, st1, _ = cv2.calcOpticalFlowPyrLK(pyr_prev, pyr_cur, pts[idx], None, winSize=win,
                                                maxLevel=params.levels, criteria=criteria)
         back, st2, _ = cv2.calcOpticalFlowPyrLK(pyr_cur, pyr_prev, fwd, None, winSize=win,

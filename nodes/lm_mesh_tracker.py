@@ -48,6 +48,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import cv2
 import numpy as np
 import scipy.sparse as sp
 from pydantic import BaseModel, ConfigDict, Field
@@ -70,7 +71,7 @@ class LMParams(BaseModel):
         "first", description="compare with the previous frame, the mesh's first frame, or both")
     smoothness: Literal["eq4", "vector"] = Field("vector", description="eq. 4 as written or umbrella")
     lam: float = Field(1.0, ge=0, description="smoothness weight, relative to the data curvature")
-    iterations: int = Field(6, ge=1, le=100, description="LM iterations per frame")
+    iterations: int = Field(2, ge=1, le=100, description="LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
     photometric: bool = Field(True, description="fit a global gain and bias per frame")
@@ -87,7 +88,7 @@ def frame_stack(frame: Frame) -> np.ndarray:
     """(H, W, 3) float32 [I, ∂I/∂x, ∂I/∂y] of a frame, computed once and shared."""
     def build() -> np.ndarray:
         gx, gy = frame.gradients
-        return np.dstack([frame.gray, gx, gy])
+        return cv2.merge([frame.gray, gx, gy])
     return frame.shared("intensity_gradient_stack", build)
 
 
@@ -220,6 +221,37 @@ def _per_vertex(stacked: np.ndarray, f: int) -> np.ndarray:
     return stacked.reshape(3, f, 2).transpose(1, 0, 2).reshape(f, 6)
 
 
+def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool) -> tuple[np.ndarray, float]:
+    """Residual I_r − (gain·I + bias) per pixel, with the least-squares gain and bias, and the gain."""
+    value = s[:, 0]
+    gain, bias = 1.0, 0.0
+    if photometric and len(value) > 2:
+        vm, im = value.mean(), ref.intensity.mean()
+        var = float(((value - vm) ** 2).mean())
+        gain = float(((value - vm) * (ref.intensity - im)).mean()) / var if var > 1e-9 else 1.0
+        bias = im - gain * vm
+    return ref.intensity - (gain * value + bias), gain
+
+
+def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, photometric: bool) -> float:
+    """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
+    stack = frame_stack(frame)
+    cost = 0.0
+    for ref in refs:
+        r, _ = _photometric_residual(ref, sample_bilinear(stack, ref.table.warp(x))[:, :1].astype(np.float64),
+                                     photometric)
+        if kind == "triangle_sum":
+            counts = ref.table.counts
+            rt = (ref.sum_matrix @ r) / max(float(counts[counts > 0].mean()), 1.0)
+            cost += float(rt @ rt)
+        elif kind == "normalised":
+            r_sum = ref.sum_matrix @ r
+            cost += float(r @ r - (r_sum**2 / np.maximum(ref.table.counts, 1)).sum())
+        else:
+            cost += float(r @ r)
+    return cost
+
+
 def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
                kind: str, photometric: bool) -> tuple[float, np.ndarray, np.ndarray]:
     """Cost, gradient (n,) and per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions."""
@@ -228,14 +260,7 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
     cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
     for ref in refs:
         s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
-        value = s[:, 0]
-        gain, bias = 1.0, 0.0
-        if photometric and len(value) > 2:
-            vm, im = value.mean(), ref.intensity.mean()
-            var = float(((value - vm) ** 2).mean())
-            gain = float(((value - vm) * (ref.intensity - im)).mean()) / var if var > 1e-9 else 1.0
-            bias = im - gain * vm
-        r = ref.intensity - (gain * value + bias)
+        r, gain = _photometric_residual(ref, s, photometric)
         g = gain * s[:, 1:]
         u_sum = _per_vertex(ref.bary_matrix @ g, f)
         if kind == "triangle_sum":
@@ -268,8 +293,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``.
 
     Returns (positions, final cost). Starting from the candidate of lowest
-    cost (one evaluation each) keeps a bad initial guess — a feature point
-    that jumped — from leading LM into a wrong local minimum.
+    photometric cost (a residual evaluation each, no derivatives) keeps a bad
+    initial guess — a feature point that jumped — from leading LM into a
+    wrong local minimum.
     """
     x_prev = np.asarray(x_prev, np.float64)
     u = model.bandwidth
@@ -284,9 +310,13 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
         return cost, grad, bands
 
-    evaluated = [(evaluate(np.asarray(s, np.float64)), np.asarray(s, np.float64)) for s in starts]
-    (cost, grad, bands), x = min(evaluated, key=lambda e: e[0][0])
+    candidates = [np.asarray(s, np.float64) for s in starts]
+    if len(candidates) > 1:
+        x = min(candidates, key=lambda c: data_cost(refs, frame, c, params.data_term, params.photometric))
+    else:
+        x = candidates[0]
     x = x.copy()
+    cost, grad, bands = evaluate(x)
     mu = 1e-3
     for _ in range(params.iterations):
         diag = bands[u]

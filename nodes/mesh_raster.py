@@ -114,9 +114,14 @@ def sample_bilinear(image: np.ndarray, xy: np.ndarray) -> np.ndarray:
 
     Positions outside the image take the nearest border value. OpenCV
     interpolates float32 images in floating point (checked against an exact
-    bilinear formula in the tests).
+    bilinear formula in the tests); the maps are laid out 1024 wide because
+    ``cv2.remap`` takes at most 32767 rows.
     """
-    mx = np.ascontiguousarray(xy[:, :1], np.float32)
-    my = np.ascontiguousarray(xy[:, 1:2], np.float32)
-    out = cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(len(xy), -1)
+    n = len(xy)
+    width = 1024
+    rows = -(-n // width)
+    maps = np.zeros((2, rows * width), np.float32)
+    maps[:, :n] = xy.T
+    out = cv2.remap(image, maps[0].reshape(rows, width), maps[1].reshape(rows, width), cv2.INTER_LINEAR,
+                    borderMode=cv2.BORDER_REPLICATE)
+    return out.reshape(rows * width, -1)[:n]

@@ -81,3 +81,17 @@ def test_eq4_gradient_matches_finite_differences(scene):
         dd[k] += e
         num = (model.smoothness(dd.reshape(-1, 2), "eq4", 0.05)[0] - cost) / e
         assert abs(num - 2 * grad[k]) < 1e-3 * max(1.0, abs(num))
+
+
+def test_bilinear_sampling_is_exact_for_many_points():
+    from nodes.mesh_raster import sample_bilinear
+
+    rng = np.random.default_rng(4)
+    img = rng.uniform(0, 255, (60, 80, 3)).astype(np.float32)
+    xy = rng.uniform([0, 0], [78.9, 58.9], (40000, 2))
+    x0, y0 = xy[:, 0].astype(int), xy[:, 1].astype(int)
+    fx, fy = (xy[:, 0] - x0)[:, None], (xy[:, 1] - y0)[:, None]
+    im = img.astype(np.float64)
+    exact = ((im[y0, x0] * (1 - fx) + im[y0, x0 + 1] * fx) * (1 - fy)
+             + (im[y0 + 1, x0] * (1 - fx) + im[y0 + 1, x0 + 1] * fx) * fy)
+    assert np.abs(sample_bilinear(img, xy) - exact).max() < 0.02
