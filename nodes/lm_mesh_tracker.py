@@ -71,13 +71,13 @@ class LMParams(BaseModel):
         "first", description="compare with the previous frame, the mesh's first frame, or both")
     smoothness: Literal["eq4", "vector"] = Field("vector", description="eq. 4 as written or umbrella")
     lam: float = Field(1.0, ge=0, description="smoothness weight, relative to the data curvature")
-    iterations: int = Field(2, ge=1, le=100, description="LM iterations per frame")
+    iterations: int = Field(4, ge=1, le=100, description="most LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
     photometric: bool = Field(True, description="fit a global gain and bias per frame")
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
-    tolerance: float = Field(0.01, gt=0, description="stop when no vertex moves more than this, px")
+    tolerance: float = Field(0.05, gt=0, description="stop when no vertex moves more than this, px")
 
 
 _PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]

@@ -24,18 +24,18 @@ def test_shipped_graphs_validate(tmp_path):
 
 
 def test_demo_runs_and_writes_capture_outputs(tmp_path):
-    graph = load_graph(GRAPHS / "demo.yaml", inputs={"frames": 12}, out_dir=tmp_path)
+    graph = load_graph(GRAPHS / "demo.yaml", inputs={"frames": 20}, out_dir=tmp_path)
     outcome = run_graph(graph, tmp_path, progress=False)
     assert outcome.status == "ok", outcome.error
     cap = np.load(tmp_path / "capture.npz")
     t = cap["vertices"].shape[0]
-    assert t == 12 and cap["vertices"].dtype == np.float32 and cap["valid"].all()
-    assert cap["feature_points"].shape == (12, 44, 2) and cap["triangles"].shape[1] == 3
-    np.testing.assert_array_equal(cap["frame_index"], np.arange(12))
+    assert t == 20 and cap["vertices"].dtype == np.float32 and cap["valid"].all()
+    assert cap["feature_points"].shape == (20, 44, 2) and cap["triangles"].shape[1] == 3
+    np.testing.assert_array_equal(cap["frame_index"], np.arange(20))
     rows = (tmp_path / "capture.csv").read_text().splitlines()
-    assert len(rows) == 13 and rows[0].startswith("frame,time_s,valid,x0,y0")
+    assert len(rows) == 21 and rows[0].startswith("frame,time_s,valid,x0,y0")
     video = cv2.VideoCapture(str(tmp_path / "overlay.mp4"))
-    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 12
+    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 20
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["vertex_error_px"]["median"] < 0.5
     assert any("vertex error median" in line for line in outcome.report)
