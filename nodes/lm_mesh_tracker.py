@@ -70,7 +70,7 @@ class LMParams(BaseModel):
     reference: Literal["previous", "first", "both"] = Field(
         "first", description="compare with the previous frame, the mesh's first frame, or both")
     smoothness: Literal["eq4", "vector"] = Field("vector", description="eq. 4 as written or umbrella")
-    lam: float = Field(1.0, ge=0, description="smoothness weight, relative to the data curvature")
+    lam: float = Field(10.0, ge=0, description="smoothness weight, relative to the data curvature")
     iterations: int = Field(4, ge=1, le=100, description="most LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
