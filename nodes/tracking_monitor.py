@@ -36,8 +36,8 @@ class TrackingMonitor(Node):
 
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
-        ratio: float = Field(5.0, gt=1, description="lost when residual > ratio x recent median")
-        floor: float = Field(40.0, ge=0, description="residuals below this never mean lost, gray²")
+        ratio: float = Field(8.0, gt=1, description="lost when residual > ratio x recent median")
+        floor: float = Field(100.0, ge=0, description="residuals below this never mean lost, gray²")
         min_confidence: float = Field(0.3, ge=0, le=1, description="lost when median LK confidence is lower")
         window: int = Field(5, ge=1, description="recent valid frames whose residual median is the baseline")
 
