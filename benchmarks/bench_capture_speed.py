@@ -8,8 +8,9 @@ first frame's work (detection, meshing, factorisation) reported apart:
 * the real clip ``single_face.mp4`` (640x360) through ``graphs/capture2d.yaml``;
 * synthetic clips at 640x480 (face 250 px) and 1024x768 (face 400 px).
 
-With ``--memory N``: peak RSS of streaming capture runs of 100 and N frames
-(320x240 synthetic clips), each in a fresh process.
+With ``--memory N``: peak RSS of streaming runs of the demo graph (capture,
+metrics, capture.npz / .csv / overlay.mp4 writers) of 100 and N frames on
+320x240 synthetic clips, each in a fresh process.
 
     python benchmarks/bench_capture_speed.py --json benchmarks/results/capture_speed.json
 """
@@ -70,7 +71,7 @@ def run_case(graph_path: Path, inputs: dict, overrides: list[str]) -> dict:
 
 def memory_child(frames: int) -> None:
     with tempfile.TemporaryDirectory() as out:
-        graph = load_graph(ROOT / "graphs" / "ablations" / "synthetic.yaml", {"frames": frames},
+        graph = load_graph(ROOT / "graphs" / "demo.yaml", {"frames": frames},
                            ["src.width=320", "src.height=240", "src.face_height=120"], out)
         outcome = run_graph(graph, out, progress=False)
         assert outcome.status == "ok", outcome.error

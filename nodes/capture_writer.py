@@ -5,8 +5,9 @@ frames), ``triangles (F, 3)``, ``feature_points (T, H, 2)``, ``valid (T,)``,
 ``frame_index (T,)``, ``time_s (T,)`` and ``timestamp_us (T,)``. The CSV has
 one row per frame (``frame, time_s, valid, x0, y0, ...`` of the feature
 points, like OpenFace's). The MP4 is the input video with the mesh and the
-feature points drawn. Per-frame arrays are spilled to disk as the run goes,
-so memory does not grow with the clip.
+feature points drawn. Per-frame arrays are spilled to disk as the run goes
+and streamed into the ``.npz`` at the end, so memory does not grow with the
+clip.
 
 A frame is valid when the tracker produced vertices for it; frames without
 (lost face) are written as invalid, never filled in.
@@ -31,7 +32,7 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.markup import load_markup
-from nodes.spill import SpillArray, spill_folder
+from nodes.spill import SpillArray, spill_folder, write_npz
 from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
 
 
@@ -124,12 +125,12 @@ class CaptureWriter(Node):
                 valid = np.array([m[3] for m in self._meta], bool)
                 arrays: dict[str, Any] = {"valid": valid, "frame_index": meta[:, 0].astype(np.int64),
                                           "time_s": meta[:, 1], "timestamp_us": meta[:, 2].astype(np.int64)}
+                spilled = {}
                 if self._mesh is not None:
-                    verts = np.asarray(self._vertices.read())
-                    arrays.update(vertices=verts, triangles=self._mesh.triangles,
-                                  feature_points=verts[:, self._mesh.feature_index],
-                                  reference_vertices=self._mesh.vertices)
-                np.savez_compressed(self.run.output_path(self.params.npz), **arrays)
+                    arrays.update(triangles=self._mesh.triangles, reference_vertices=self._mesh.vertices)
+                    spilled = {"vertices": (self._vertices, None),
+                               "feature_points": (self._vertices, self._mesh.feature_index)}
+                write_npz(self.run.output_path(self.params.npz), arrays, spilled)
                 self.run.report.append(f"capture: {int(valid.sum())} of {len(valid)} frames valid")
         finally:
             self._vertices.close()

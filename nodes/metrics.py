@@ -1,15 +1,16 @@
-"""Metrics: tracking accuracy against ground truth, jitter and drift.
+"""Metrics: tracking accuracy against ground truth, jitter and drift — in constant memory.
 
 Per frame: the error of every vertex and feature point against the true
-positions (``truth`` maps the mesh's reference vertices into the frame).
-At the end of the run: median and 95th percentile over all frames, NME
-(feature error normalised by the distance between the outer eye corners),
-jitter (mean norm of the second difference of the tracked trajectories) and
-drift (median error over the last tenth of the clip divided by the median
-error at frames 5–15; also the last frame's over frame 10's), and the error
-of the vertices far from every feature point (at least a quarter of the
-eye-corner distance away: cheeks, forehead), written to ``metrics.json``
-and reported. Without ground truth only jitter is computed.
+positions (``truth`` maps the mesh's reference vertices into the frame). At
+the end of the run: median and 95th percentile over all frames (from
+streaming histograms with 0.0005 px bins, so memory does not grow with the
+clip), NME (feature error normalised by the distance between the outer eye
+corners), jitter (mean norm of the second difference of the tracked
+trajectories), drift (median error over the last tenth of the clip divided
+by the median error at frames 5–15; also the last frame's over frame 10's),
+and the error of the vertices far from every feature point (at least a
+quarter of the eye-corner distance away: cheeks, forehead), written to
+``metrics.json`` and reported. Without ground truth only jitter is computed.
 
 YAML::
 
@@ -29,12 +30,40 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 from nodes.markup import load_markup
-from nodes.spill import SpillArray, spill_folder
 from nodes.types import CONFIDENCE, MESH, VERTICES, Mesh
 
 
+class ErrorHistogram:
+    """Streaming histogram of errors (px): exact count, percentiles to within ``bin`` px."""
+
+    def __init__(self, bin_px: float = 0.0005, top_px: float = 50.0):
+        self.bin = bin_px
+        self.counts = np.zeros(int(top_px / bin_px) + 1, np.int64)
+        self.n = 0
+        self.max = 0.0
+
+    def add(self, errors: np.ndarray) -> None:
+        e = np.asarray(errors, np.float64).ravel()
+        e = e[np.isfinite(e)]
+        if e.size == 0:
+            return
+        idx = np.minimum((e / self.bin).astype(np.int64), len(self.counts) - 1)
+        self.counts += np.bincount(idx, minlength=len(self.counts))
+        self.n += e.size
+        self.max = max(self.max, float(e.max()))
+
+    def percentile(self, q: float) -> float:
+        if self.n == 0:
+            return float("nan")
+        k = np.searchsorted(np.cumsum(self.counts), q / 100.0 * self.n)
+        return float(min((k + 0.5) * self.bin, self.max))
+
+    def summary(self) -> dict[str, float]:
+        return {"median": self.percentile(50), "p95": self.percentile(95), "max": self.max}
+
+
 def error_summary(errors: np.ndarray) -> dict[str, float]:
-    """Median, p95 and max of an error array (px), NaN-free."""
+    """Median, p95 and max of an error array (px), NaN-free (exact)."""
     e = np.asarray(errors, np.float64)
     e = e[np.isfinite(e)]
     if e.size == 0:
@@ -84,69 +113,86 @@ class Metrics(Node):
     vertex_error = Output(CONFIDENCE, description="per-vertex error this frame, px")
 
     def open(self) -> None:
-        folder = spill_folder(self.run.out_dir)
-        self._tracks = SpillArray(folder, np.float32)
-        self._errors = SpillArray(folder, np.float32)
+        entries = load_markup(self.params.markup).entries
+        self._eyes = [entries.index(36), entries.index(45)]
         self._mesh: Mesh | None = None
-        markup = load_markup(self.params.markup)
-        entries = markup.entries
-        self._eyes = (entries.index(36), entries.index(45))
+        self._recent: list[np.ndarray] = []
+        self._jitter_sum, self._jitter_n, self._frames = 0.0, 0, 0
+        self._all, self._feat, self._far = ErrorHistogram(), ErrorHistogram(), ErrorHistogram()
+        self._per_frame: list[float] = []
+        self._iod: list[float] = []
+        self._open = True
+
+    def _far_vertices(self, mesh: Mesh) -> np.ndarray:
+        ref = mesh.vertices.astype(np.float64)
+        eyes = ref[mesh.feature_index[self._eyes]]
+        iod = float(np.linalg.norm(eyes[0] - eyes[1]))
+        gap = np.linalg.norm(ref[:, None] - ref[None, mesh.feature_index], axis=-1).min(axis=1)
+        return gap >= 0.25 * iod
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray,
                 truth: Any = None) -> dict[str, Any] | None:
         if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
             return None
+        if self._mesh is None:
+            self._far_mask = self._far_vertices(mesh)
         self._mesh = mesh
-        self._tracks.append(vertices)
+        self._frames += 1
+        v = np.asarray(vertices, np.float64)
+        self._recent = [*self._recent[-2:], v]
+        if len(self._recent) == 3:
+            a, b, c = self._recent
+            self._jitter_sum += float(np.linalg.norm(c - 2 * b + a, axis=1).mean())
+            self._jitter_n += 1
+        eyes = v[mesh.feature_index[self._eyes]]
+        self._iod.append(float(np.linalg.norm(eyes[0] - eyes[1])))
         if truth is None:
             return None
-        error = np.linalg.norm(vertices - truth.map(mesh.vertices), axis=1).astype(np.float32)
-        self._errors.append(error)
+        error = np.linalg.norm(v - truth.map(mesh.vertices), axis=1).astype(np.float32)
+        self._all.add(error)
+        self._feat.add(error[mesh.feature_index])
+        self._far.add(error[self._far_mask])
+        self._per_frame.append(float(np.median(error)))
         return {"vertex_error": error}
 
     def summary(self) -> dict[str, Any]:
         """The figures of the run so far."""
-        tracks = self._tracks.read()
-        out: dict[str, Any] = {"frames": len(tracks), "jitter_px": jitter(tracks)}
-        errors = self._errors.read()
-        if len(errors) and self._mesh is not None:
-            feat = errors[:, self._mesh.feature_index]
-            eyes = np.asarray(tracks)[:, self._mesh.feature_index[list(self._eyes)]]
-            iod = float(np.median(np.linalg.norm(eyes[:, 0] - eyes[:, 1], axis=-1)))
-            ref = self._mesh.vertices.astype(np.float64)
-            gap = np.linalg.norm(ref[:, None] - ref[None, self._mesh.feature_index], axis=-1).min(axis=1)
-            far = gap >= 0.25 * iod
+        out: dict[str, Any] = {
+            "frames": self._frames,
+            "jitter_px": self._jitter_sum / self._jitter_n if self._jitter_n else float("nan"),
+        }
+        if self._per_frame:
+            per_frame = np.asarray(self._per_frame)
+            iod = float(np.median(self._iod))
+            feat = self._feat.summary()
             out.update({
-                "vertex_error_px": error_summary(errors),
-                "far_vertex_error_px": error_summary(errors[:, far]),
-                "far_vertices": int(far.sum()),
-                "feature_error_px": error_summary(feat),
-                "nme_feature": float(np.median(feat) / iod) if iod > 0 else float("nan"),
+                "vertex_error_px": self._all.summary(),
+                "far_vertex_error_px": self._far.summary(),
+                "far_vertices": int(self._far_mask.sum()),
+                "feature_error_px": feat,
+                "nme_feature": feat["median"] / iod if iod > 0 else float("nan"),
                 "interocular_px": iod,
-                "drift": drift(np.median(errors, axis=1)),
-                "last_vs_frame10": last_vs_frame10(np.median(errors, axis=1)),
-                "late_error_px": float(np.median(errors[-max(len(errors) // 10, 1):])),
-                "per_frame_median_px": np.median(errors, axis=1).round(4).tolist(),
+                "drift": drift(per_frame),
+                "last_vs_frame10": last_vs_frame10(per_frame),
+                "late_error_px": float(np.median(per_frame[-max(len(per_frame) // 10, 1):])),
+                "per_frame_median_px": per_frame.round(4).tolist(),
             })
         return out
 
     def close(self) -> None:
-        if getattr(self, "_tracks", None) is None:
+        if not getattr(self, "_open", False):
             return
-        try:
-            s = self.summary()
-            if self.run.out_dir is not None:
-                self.run.output_path(self.params.path).write_text(json.dumps(s, indent=2))
-            if "vertex_error_px" in s:
-                v, f = s["vertex_error_px"], s["feature_error_px"]
-                self.run.report.append(
-                    f"{self.params.name}: vertex error median {v['median']:.3f} px, p95 {v['p95']:.3f} px; "
-                    f"feature points median {f['median']:.3f} px (NME {s['nme_feature']:.4f}); "
-                    f"drift {s['drift']:.2f}x; jitter {s['jitter_px']:.3f} px over {s['frames']} frames")
-            elif s["frames"]:
-                self.run.report.append(f"{self.params.name}: jitter {s['jitter_px']:.3f} px over "
-                                       f"{s['frames']} frames (no ground truth)")
-        finally:
-            self._tracks.close()
-            self._errors.close()
-            self._tracks = None
+        self._open = False
+        s = self.summary()
+        if self.run.out_dir is not None:
+            self.run.output_path(self.params.path).write_text(json.dumps(s, indent=2))
+        if "vertex_error_px" in s:
+            v, f = s["vertex_error_px"], s["feature_error_px"]
+            self.run.report.append(
+                f"{self.params.name}: vertex error median {v['median']:.3f} px, p95 {v['p95']:.3f} px; "
+                f"feature points median {f['median']:.3f} px (NME {s['nme_feature']:.4f}); "
+                f"last/frame-10 error {s['last_vs_frame10']:.2f}x; jitter {s['jitter_px']:.3f} px "
+                f"over {s['frames']} frames")
+        elif s["frames"]:
+            self.run.report.append(f"{self.params.name}: jitter {s['jitter_px']:.3f} px over "
+                                   f"{s['frames']} frames (no ground truth)")

@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import os
 import tempfile
+import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+CHUNK_ROWS = 256
 
 
 def spill_folder(out_dir: Path | None) -> Path:
@@ -44,14 +48,40 @@ class SpillArray:
         self._file.write(row.tobytes())
         self.rows += 1
 
-    def read(self) -> np.ndarray:
-        """All rows as a (rows, *shape) memory-mapped array (empty if nothing was appended)."""
+    def write_npy(self, fh: Any, columns: np.ndarray | None = None) -> None:
+        """Write the rows as one ``.npy`` to a file object, ``CHUNK_ROWS`` rows at a time.
+
+        ``columns`` selects entries of each row's first axis (e.g. the
+        feature vertices) without loading the whole array.
+        """
         self._file.flush()
-        if self.rows == 0 or self.shape is None:
-            return np.zeros((0,), self.dtype)
-        return np.memmap(self.path, self.dtype, "r", shape=(self.rows, *self.shape))
+        shape = self.shape or (0,)
+        if columns is not None:
+            shape = (len(columns), *shape[1:])
+        header = {"descr": np.lib.format.dtype_to_descr(self.dtype), "fortran_order": False,
+                  "shape": (self.rows, *shape)}
+        np.lib.format.write_array_header_1_0(fh, header)
+        if not self.rows:
+            return
+        data = np.memmap(self.path, self.dtype, "r", shape=(self.rows, *self.shape))
+        for start in range(0, self.rows, CHUNK_ROWS):
+            block = data[start : start + CHUNK_ROWS]
+            fh.write(np.ascontiguousarray(block if columns is None else block[:, columns]).tobytes())
+        del data
 
     def close(self) -> None:
         if not self._file.closed:
             self._file.close()
         self.path.unlink(missing_ok=True)
+
+
+def write_npz(path: Path, arrays: dict[str, np.ndarray],
+              spilled: dict[str, tuple[SpillArray, np.ndarray | None]]) -> None:
+    """A compressed ``.npz`` (as ``np.savez_compressed`` writes it) with some members streamed."""
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asanyarray(value))
+        for name, (spill, columns) in spilled.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                spill.write_npy(fh, columns)
