@@ -13,7 +13,7 @@ from pydantic import BaseModel, Field
 from nodeflow import stdlib
 from nodeflow.graph import load_graph
 from nodeflow.node import Node, Source
-from nodeflow.ports import Array, Input, Output, Value
+from nodeflow.ports import Array, Input, Output, Static, Value
 from nodeflow.registry import Registry
 
 EXECUTIONS: Tally = Tally()
@@ -120,7 +120,26 @@ class Sum2(Node):
         return {"out": a + b}
 
 
-TEST_NODES = [Sum2, Ticks, Counted, FailAt, Points, Mesh3, Stateful, BadOutput]
+LOADS: Tally = Tally()
+
+
+def load_scale(path: str) -> float:
+    LOADS[path] += 1
+    return float(Path(path).read_text())
+
+
+class StaticScale(Node):
+    """Multiplies by a factor read from a static file."""
+
+    factor = Static(load_scale, description="a file holding one number")
+    x = Input(Array((...,), "float64"))
+    y = Output(Array((...,), "float64"))
+
+    def process(self, timestamp, x):
+        return {"y": x * self.static["factor"]}
+
+
+TEST_NODES = [StaticScale, Sum2, Ticks, Counted, FailAt, Points, Mesh3, Stateful, BadOutput]
 
 
 @pytest.fixture

@@ -159,3 +159,37 @@ def test_latest_input_holds_the_last_packet_and_waits_for_the_first(load, write)
     assert waits == {2: 4, 3: 5, 4: 6, 5: 7, 6: 12, 7: 13, 8: 14}
     init = [float(out["init"][0]) for _, out in results]
     assert init == [-1, 0, 4, 5, 6, 7, 12, 13, 14]
+
+
+def test_static_inputs_are_loaded_once_and_shared(load, write, tmp_path):
+    from .conftest import LOADS
+
+    LOADS.clear()
+    factor = tmp_path / "factor.txt"
+    factor.write_text("2.5")
+    path = write(f"""
+        nodes:
+          src: {{type: Counter, params: {{count: 3}}}}
+          a: {{type: StaticScale, static: {{factor: "{factor}"}}, inputs: {{x: src.value}}}}
+          b: {{type: StaticScale, static: {{factor: "{factor}"}}, inputs: {{x: a.y}}}}
+        outputs: {{y: b.y}}
+    """)
+    ys = [float(out["y"][0]) for _, out in StreamRunner(load(path)).run()]
+    assert ys == [0.0, 6.25, 12.5] and LOADS[str(factor)] == 1
+
+
+def test_missing_and_unknown_static_inputs_are_validation_errors(load, write, tmp_path):
+    from nodeflow.errors import GraphInvalid
+
+    path = write(f"""
+        nodes:
+          src: {{type: Counter}}
+          a: {{type: StaticScale, static: {{factor: "{tmp_path}/none.txt", fcator: x}}, inputs: {{x: src.value}}}}
+          b: {{type: StaticScale, inputs: {{x: src.value}}}}
+    """)
+    with pytest.raises(GraphInvalid) as info:
+        load(path)
+    text = str(info.value)
+    assert "static 'factor': file not found" in text
+    assert "static 'fcator': unknown static input (did you mean 'factor'?)" in text
+    assert "node 'b' static 'factor': missing static input" in text
