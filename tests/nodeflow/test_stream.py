@@ -184,7 +184,10 @@ def test_missing_and_unknown_static_inputs_are_validation_errors(load, write, tm
     path = write(f"""
         nodes:
           src: {{type: Counter}}
-          a: {{type: StaticScale, static: {{factor: "{tmp_path}/none.txt", fcator: x}}, inputs: {{x: src.value}}}}
+          a:
+            type: StaticScale
+            static: {{factor: "{tmp_path}/none.txt", fcator: x}}
+            inputs: {{x: src.value}}
           b: {{type: StaticScale, inputs: {{x: src.value}}}}
     """)
     with pytest.raises(GraphInvalid) as info:
