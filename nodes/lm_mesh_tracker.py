@@ -22,12 +22,19 @@ respect to vertex ``k`` is ``∇I_t(f(p)) β_k(p)``; normal equations are
 accumulated per triangle (6x6 blocks) into a sparse matrix and solved with
 damping ``μ diag(H)``.
 
-Smoothness (eq. 4, chordal weights ``ω_ij = ‖p_i − p_j‖``, ``ω_i = Σ_j ω_ij``)
-on the frame-to-frame displacement ``d = x − x_prev``: ``eq4`` is the
-paper's ``((1/ω_i) Σ_j ω_ij ‖d_i − d_j‖)²`` with the norm smoothed by
-``eps``; ``vector`` the umbrella form ``‖(1/ω_i) Σ_j ω_ij (d_i − d_j)‖²``.
-``lam`` is relative: the smoothness Hessian is scaled so that ``lam = 1``
-weighs it like the data term's mean curvature.
+Smoothness (``smoothness``): ``eq4`` and ``vector`` act on the
+frame-to-frame displacement ``d = x − x_prev`` with chordal weights
+(``ω_ij = ‖p_i − p_j‖``, ``ω_i = Σ_j ω_ij``): ``eq4`` is the paper's
+``((1/ω_i) Σ_j ω_ij ‖d_i − d_j‖)²`` with the norm smoothed by ``eps``,
+``vector`` the umbrella form ``‖(1/ω_i) Σ_j ω_ij (d_i − d_j)‖²``. Both let
+small non-smooth increments accumulate over a clip (swirls in textureless
+cheeks on real video). ``harmonic`` (default) penalises the cotangent
+Laplacian of the deformation from the mesh's reference at interior vertices
+— zero on any affine motion, so head rotation costs nothing — and keeps the
+boundary vertices smooth from frame to frame; measured best on synthetic
+ground truth and visibly regular on real clips. ``lam`` is relative: the
+smoothness Hessian is scaled so that ``lam = 1`` weighs it like the data
+term's mean curvature.
 
 State: on a new mesh, the frame it arrives with becomes the reference (its
 pixel table is built once); ``reset()`` forgets it. Initial guess
@@ -69,8 +76,10 @@ class LMParams(BaseModel):
         "per_pixel", description="photometric residual: per triangle sum, per pixel, or zero-mean")
     reference: Literal["previous", "first", "both"] = Field(
         "first", description="compare with the previous frame, the mesh's first frame, or both")
-    smoothness: Literal["eq4", "vector"] = Field("vector", description="eq. 4 as written or umbrella")
-    lam: float = Field(10.0, ge=0, description="smoothness weight, relative to the data curvature")
+    smoothness: Literal["eq4", "vector", "harmonic"] = Field(
+        "harmonic", description="eq. 4 as written or umbrella (both on the frame-to-frame motion), or "
+        "the cotangent Laplacian of the deformation from the mesh's reference")
+    lam: float = Field(3.0, ge=0, description="smoothness weight, relative to the data curvature")
     iterations: int = Field(4, ge=1, le=100, description="most LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
@@ -78,6 +87,8 @@ class LMParams(BaseModel):
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
     tolerance: float = Field(0.05, gt=0, description="stop when no vertex moves more than this, px")
+    robust: float = Field(0.0, ge=0, description="Huber threshold in robust std of the residual "
+                          "(pixels that do not match — teeth, silhouette — weigh less); 0: least squares")
 
 
 _PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
@@ -159,6 +170,36 @@ class MeshModel:
 
         self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
         self.umbrella_bands = self.to_bands(self.umbrella_h)
+        self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t)
+        self.harmonic_h = (self.harmonic.T @ self.harmonic
+                           + self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
+        self.harmonic_bands = self.to_bands(self.harmonic_h)
+        self.harmonic_trace = float(self.harmonic_h.diagonal().mean())
+
+    def _harmonic_operators(self, v: np.ndarray, t: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """Interior rows of the cotangent Laplacian (unit diagonal) and boundary rows of the umbrella.
+
+        The first, applied to the deformation from the reference, is zero on
+        any affine motion (linear precision: head rotation and scale cost
+        nothing) and penalises the non-harmonic distortion — swirls — that
+        frame-to-frame smoothness lets accumulate; the second keeps the
+        boundary vertices, where the Laplacian has no such property, smooth
+        from frame to frame. Both ⊗ I₂.
+        """
+        from nodes.laplacian_init import laplace_beltrami
+
+        lap, _ = laplace_beltrami(v, t)
+        edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+        uniq, counts = np.unique(edges, axis=0, return_counts=True)
+        boundary = np.unique(uniq[counts == 1])
+        interior = np.setdiff1d(np.arange(len(v)), boundary)
+        rows = lap[interior]
+        rows = sp.diags(1.0 / np.abs(rows[np.arange(len(interior)), interior].A1)) @ rows
+        pick = sp.identity(len(v), format="csr")[boundary]
+        umbrella = pick @ (sp.identity(len(v), format="csr")
+                           - sp.csr_matrix((self.edge_w, (self.edge_i, self.edge_j)), shape=(len(v), len(v))))
+        return (sp.kron(rows, sp.identity(2), format="csr"),
+                sp.kron(umbrella, sp.identity(2), format="csr"))
 
     def _band_slots(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Which (row, col) entries lie in the upper band, and their flat index in the band array."""
@@ -186,9 +227,18 @@ class MeshModel:
         out[self.order] = x
         return out
 
+    def harmonic_smoothness(self, from_reference: np.ndarray,
+                            from_previous: np.ndarray) -> tuple[float, np.ndarray]:
+        """Cost and gradient of the harmonic form (interior: deformation, boundary: frame motion)."""
+        r1 = self.harmonic @ from_reference.ravel()
+        r2 = self.boundary_umbrella @ from_previous.ravel()
+        return float(r1 @ r1 + r2 @ r2), self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
+
     def smoothness(self, d: np.ndarray, form: str, eps: float) -> tuple[float, np.ndarray, sp.csr_matrix]:
         """Cost, gradient (n,) and Gauss–Newton Hessian of E_smooth at displacement (V, 2)."""
         flat = d.ravel()
+        if form == "harmonic":
+            raise ValueError("the harmonic form needs both displacements: use harmonic_smoothness()")
         if form == "vector":
             r = self.umbrella @ flat
             return float(r @ r), self.umbrella.T @ r, self.umbrella_h
@@ -253,7 +303,7 @@ def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, pho
 
 
 def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
-               kind: str, photometric: bool) -> tuple[float, np.ndarray, np.ndarray]:
+               kind: str, photometric: bool, robust: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
     """Cost, gradient (n,) and per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions."""
     stack = frame_stack(frame)
     f = len(model.mesh.triangles)
@@ -272,6 +322,10 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
             blocks += ut[:, :, None] * ut[:, None, :]
             gt = -ut * rt[:, None]
         else:
+            if robust > 0:
+                scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
+                w = np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12))
+                g, r = g * np.sqrt(w)[:, None], r * np.sqrt(w)
             gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
             block = _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
             gt = -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f)
@@ -301,12 +355,19 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     u = model.bandwidth
 
     def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        cost, grad, blocks = data_terms(model, refs, frame, pos, params.data_term, params.photometric)
+        cost, grad, blocks = data_terms(model, refs, frame, pos, params.data_term, params.photometric,
+                                        params.robust)
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
-            scale = params.lam * max(float(bands[u].mean()), 1e-12) / model.smooth_trace
-            sc, sg, sh = model.smoothness(pos - x_prev, params.smoothness, params.eps)
-            smooth = model.umbrella_bands if params.smoothness == "vector" else model.to_bands(sh)
+            harmonic = params.smoothness == "harmonic"
+            trace = model.harmonic_trace if harmonic else model.smooth_trace
+            scale = params.lam * max(float(bands[u].mean()), 1e-12) / trace
+            if harmonic:
+                sc, sg = model.harmonic_smoothness(pos - model.mesh.vertices, pos - x_prev)
+                smooth = model.harmonic_bands
+            else:
+                sc, sg, sh = model.smoothness(pos - x_prev, params.smoothness, params.eps)
+                smooth = model.umbrella_bands if params.smoothness == "vector" else model.to_bands(sh)
             cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
         return cost, grad, bands
 
