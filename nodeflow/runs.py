@@ -96,30 +96,18 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     cache_status = None
     limiter = threadpool_limits(limits=threads) if threads is not None else nullcontext()
     try:
-        limiter.__enter__()
-        if mode == "stream":
-            runner = StreamRunner(graph, run, profiler, strict)
-            bar = tqdm(total=runner.total(), unit="frame", desc=graph.spec.name,
-                       disable=None if progress is None else not progress, leave=False)
-            frames = runner.run()
-            try:
-                for _ in frames:
-                    bar.update()
-            finally:
-                frames.close()
-                bar.close()
-                outcome.timestamps = runner.timestamps_done
-        else:
-            batch_runner = BatchRunner(graph, run, profiler, cache, strict)
-            outcome.batch = batch_runner.run()
-            cache_status = outcome.batch.status
+        with limiter:
+            if mode == "stream":
+                _stream(graph, run, profiler, strict, progress, outcome)
+            else:
+                outcome.batch = BatchRunner(graph, run, profiler, cache, strict).run()
+                cache_status = outcome.batch.status
     except KeyboardInterrupt:
         outcome.status, outcome.exit_code = "interrupted", EXIT_INTERRUPTED
         outcome.error = "interrupted (Ctrl-C); outputs written so far are kept"
     except NodeflowError as exc:
         outcome.status, outcome.exit_code, outcome.error = "failed", exc.exit_code, str(exc)
     finally:
-        limiter.__exit__(None, None, None)
         profiler.finish()
         summary = profiler.summary()
         if profile_json:
@@ -128,6 +116,22 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
             graph, mode, started, outcome.status, outcome.error, summary, run.written,
             cache_status, out_dir, run.report))
     return outcome
+
+
+def _stream(graph: CompiledGraph, run: RunContext, profiler: Profiler, strict: bool,
+            progress: bool | None, outcome: RunOutcome) -> None:
+    """Stream the graph with a progress bar; the runner is closed however the loop ends."""
+    runner = StreamRunner(graph, run, profiler, strict)
+    bar = tqdm(total=runner.total(), unit="frame", desc=graph.spec.name,
+               disable=None if progress is None else not progress, leave=False)
+    frames = runner.run()
+    try:
+        for _ in frames:
+            bar.update()
+    finally:
+        frames.close()
+        bar.close()
+        outcome.timestamps = runner.timestamps_done
 
 
 def expand_over(text: str) -> tuple[str, list[str]]:
