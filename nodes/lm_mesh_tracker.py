@@ -87,6 +87,8 @@ class LMParams(BaseModel):
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
     tolerance: float = Field(0.05, gt=0, description="stop when no vertex moves more than this, px")
+    min_gradient: float = Field(0.0, ge=0, description="use only reference pixels with a gradient of "
+                                "at least this, gray levels/px (flat pixels add cost, little information)")
     robust: float = Field(0.0, ge=0, description="Huber threshold in robust std of the residual "
                           "(pixels that do not match — teeth, silhouette — weigh less); 0: least squares")
 
@@ -121,9 +123,15 @@ class Reference:
 
 
 def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
-                   step: int = 1) -> Reference:
+                   step: int = 1, min_gradient: float = 0.0) -> Reference:
+    """The reference pixels of a mesh on a frame, keeping those with |∇I| ≥ ``min_gradient``."""
     table = pixel_table(vertices, triangles, frame.shape, step)
     ij = table.xy.astype(np.intp)
+    if min_gradient > 0:
+        gx, gy = frame.gradients
+        keep = np.hypot(gx[ij[:, 1], ij[:, 0]], gy[ij[:, 1], ij[:, 0]]) >= min_gradient
+        table = table.subset(keep)
+        ij = ij[keep]
     b, tri = table.bary, table.triangle
     n, f = len(tri), len(triangles)
     cols = np.arange(n)
@@ -425,7 +433,7 @@ class LMMeshTracker(Node):
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
                 or len(prev_vertices) != mesh.n_vertices:
             self._model = MeshModel(mesh)
-            self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step)
+            self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step, p.min_gradient)
             self._before_prev = None
             return {"vertices": mesh.vertices.copy(), "residual": 0.0}
         x_prev = np.asarray(prev_vertices, np.float64)
@@ -439,7 +447,7 @@ class LMMeshTracker(Node):
         if p.reference in ("first", "both"):
             refs.append(self._first)
         if p.reference in ("previous", "both") and prev_frame is not None:
-            refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step))
+            refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step, p.min_gradient))
         x, cost = track_frame(self._model, refs, frame, starts, x_prev, p)
         self._before_prev = x_prev
         pixels = sum(len(r.intensity) for r in refs)

@@ -48,6 +48,14 @@ class PixelTable:
         """(N, 2) positions of the pixels under new (V, 2) vertex positions, px."""
         return self.interpolation @ np.asarray(vertices, np.float64)
 
+    def subset(self, keep: np.ndarray) -> PixelTable:
+        """The table restricted to the pixels where ``keep`` (N,) is true."""
+        tri = self.triangle[keep]
+        counts = np.bincount(tri, minlength=len(self.counts))
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        return PixelTable(self.xy[keep], tri, self.bary[keep], starts, counts,
+                          self.interpolation[np.flatnonzero(keep)])
+
     def per_triangle(self, values: np.ndarray) -> np.ndarray:
         """Sum (N, ...) per-pixel values per triangle → (F, ...); empty triangles give 0."""
         out = np.zeros((len(self.counts), *values.shape[1:]), values.dtype)

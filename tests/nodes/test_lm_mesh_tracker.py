@@ -58,7 +58,8 @@ def test_known_affine_warp_is_tracked_from_a_rough_guess(scene, data_term, refer
 
 @pytest.mark.parametrize("variant", [dict(data_term="triangle_sum"), dict(smoothness="eq4"),
                                      dict(reference="previous"), dict(initial_guess="zero"),
-                                     dict(initial_guess="previous_velocity"), dict(photometric=False)])
+                                     dict(initial_guess="previous_velocity"), dict(photometric=False),
+                                     dict(min_gradient=1.0), dict(robust=2.0), dict(smoothness="vector")])
 def test_every_variant_runs_and_improves_on_the_guess(scene, variant):
     frame, mesh = scene
     a = np.float32([[1, 0, 0.8], [0, 1, 0.4]])
