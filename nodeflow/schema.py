@@ -107,7 +107,8 @@ def graph_schema(registry: Registry) -> dict[str, Any]:
                     "default": {}, "description": {"type": "string"},
                     "required": {"type": "boolean"}}}, {"type": ["string", "number", "boolean"]}]}},
             "vars": {"type": "object"},
-            "stream_inputs": {"type": "array", "items": {"type": "string"}},
+            "stream_inputs": {"anyOf": [{"type": "array", "items": {"type": "string"}},
+                                        {"type": "object", "additionalProperties": {"type": "string"}}]},
             "nodes": {"type": "object", "additionalProperties": {
                 "anyOf": [{"$ref": "#/$defs/include"}, {"$ref": "#/$defs/node"}]}},
             "outputs": {"type": "object",

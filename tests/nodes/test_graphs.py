@@ -39,3 +39,16 @@ def test_demo_runs_and_writes_capture_outputs(tmp_path):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["vertex_error_px"]["median"] < 0.5
     assert any("vertex error median" in line for line in outcome.report)
+
+
+def test_shipped_graphs_conform_to_the_generated_schema():
+    import jsonschema
+    import yaml
+
+    from nodeflow import REGISTRY
+    from nodeflow.schema import graph_schema
+
+    validator = jsonschema.Draft202012Validator(graph_schema(REGISTRY))
+    for path in sorted(GRAPHS.rglob("*.yaml")):
+        errors = [e.message for e in validator.iter_errors(yaml.safe_load(path.read_text()))]
+        assert errors == [], (path.name, errors[:3])
