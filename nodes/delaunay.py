@@ -25,6 +25,7 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
 from nodes.geometry import signed_areas
+from nodes.laplacian_init import HarmonicSolver
 from nodes.markup import Markup, load_markup
 from nodes.types import MESH, POINTS, Mesh
 
@@ -116,8 +117,6 @@ def repose(mesh: Mesh, points: np.ndarray) -> Mesh:
     re-detected face keeps the topology and the vertex numbering of the
     first one and ``capture.npz`` stays one ``(T, V, 2)`` array.
     """
-    from nodes.laplacian_init import HarmonicSolver
-
     base = mesh.vertices.astype(np.float64)
     d = HarmonicSolver(mesh).displacement(np.asarray(points, np.float64) - base[mesh.feature_index])
     return Mesh((base + d).astype(np.float32), mesh.triangles, mesh.feature_index, mesh.seam_index,

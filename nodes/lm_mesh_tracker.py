@@ -64,6 +64,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
+from nodes.laplacian_init import laplace_beltrami
 from nodes.mesh_raster import PixelTable, pixel_table, sample_bilinear
 from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
 
@@ -194,8 +195,6 @@ class MeshModel:
         boundary vertices, where the Laplacian has no such property, smooth
         from frame to frame. Both ⊗ I₂.
         """
-        from nodes.laplacian_init import laplace_beltrami
-
         lap, _ = laplace_beltrami(v, t)
         edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
         uniq, counts = np.unique(edges, axis=0, return_counts=True)
