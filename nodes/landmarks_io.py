@@ -82,8 +82,3 @@ def read_landmarks(path: str | Path) -> np.ndarray:
     if not np.isfinite(values).all():
         raise UserError(f"{path}: landmarks contain NaN or infinite values")
     return values
-
-
-def write_json(path: str | Path, points: np.ndarray, **extra: object) -> None:
-    """Write ``{"points": [[x, y], ...], ...extra}``."""
-    Path(path).write_text(json.dumps({"points": np.asarray(points).round(3).tolist(), **extra}))

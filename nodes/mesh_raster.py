@@ -30,17 +30,15 @@ class PixelTable:
         Triangle of each pixel (non-decreasing).
     bary : ndarray, (N, 3) float64
         Barycentric coordinates of each pixel in its triangle.
-    starts : ndarray, (F,) int64
-        First row of each triangle (for ``np.add.reduceat``); triangles that
-        cover no pixel centre have ``counts == 0``.
     counts : ndarray, (F,) int64
-        Pixels per triangle.
+        Pixels per triangle (0 for a triangle that covers no pixel centre).
+    interpolation : scipy.sparse.csr_matrix, (N, V)
+        Barycentric weights: ``interpolation @ vertices`` warps the pixels.
     """
 
     xy: np.ndarray
     triangle: np.ndarray
     bary: np.ndarray
-    starts: np.ndarray
     counts: np.ndarray
     interpolation: sp.csr_matrix
 
@@ -51,18 +49,8 @@ class PixelTable:
     def subset(self, keep: np.ndarray) -> PixelTable:
         """The table restricted to the pixels where ``keep`` (N,) is true."""
         tri = self.triangle[keep]
-        counts = np.bincount(tri, minlength=len(self.counts))
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        return PixelTable(self.xy[keep], tri, self.bary[keep], starts, counts,
+        return PixelTable(self.xy[keep], tri, self.bary[keep], np.bincount(tri, minlength=len(self.counts)),
                           self.interpolation[np.flatnonzero(keep)])
-
-    def per_triangle(self, values: np.ndarray) -> np.ndarray:
-        """Sum (N, ...) per-pixel values per triangle → (F, ...); empty triangles give 0."""
-        out = np.zeros((len(self.counts), *values.shape[1:]), values.dtype)
-        nonempty = self.counts > 0
-        if nonempty.any():
-            out[nonempty] = np.add.reduceat(values, self.starts[nonempty], axis=0)
-        return out
 
 
 def barycentric(xy: np.ndarray, corners: np.ndarray) -> np.ndarray:
@@ -99,11 +87,10 @@ def pixel_table(vertices: np.ndarray, triangles: np.ndarray, shape: tuple[int, i
     xy, tri = xy[order], tri[order]
     bary = barycentric(xy, v[triangles[tri]])
     counts = np.bincount(tri, minlength=len(triangles))
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     rows = np.repeat(np.arange(len(xy)), 3)
     interpolation = sp.csr_matrix((bary.ravel(), (rows, triangles[tri].ravel())),
                                   shape=(len(xy), len(v)))
-    return PixelTable(xy, tri, bary, starts, counts, interpolation)
+    return PixelTable(xy, tri, bary, counts, interpolation)
 
 
 def _rasterise(v: np.ndarray, triangles: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:

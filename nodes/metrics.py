@@ -62,24 +62,6 @@ class ErrorHistogram:
         return {"median": self.percentile(50), "p95": self.percentile(95), "max": self.max}
 
 
-def error_summary(errors: np.ndarray) -> dict[str, float]:
-    """Median, p95 and max of an error array (px), NaN-free (exact)."""
-    e = np.asarray(errors, np.float64)
-    e = e[np.isfinite(e)]
-    if e.size == 0:
-        return {"median": float("nan"), "p95": float("nan"), "max": float("nan")}
-    return {"median": float(np.median(e)), "p95": float(np.percentile(e, 95)), "max": float(e.max())}
-
-
-def jitter(trajectories: np.ndarray) -> float:
-    """Mean norm of the second temporal difference of (T, N, 2) trajectories, px/frame²."""
-    t = np.asarray(trajectories, np.float64)
-    if len(t) < 3:
-        return float("nan")
-    acc = t[2:] - 2 * t[1:-1] + t[:-2]
-    return float(np.nanmean(np.linalg.norm(acc, axis=-1)))
-
-
 def last_vs_frame10(per_frame_median: np.ndarray) -> float:
     """Median vertex error at the last frame / at frame 10 (the issue's drift figure)."""
     e = np.asarray(per_frame_median, np.float64)

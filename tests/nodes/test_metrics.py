@@ -4,22 +4,34 @@ from __future__ import annotations
 
 import numpy as np
 
-from nodes.metrics import drift, error_summary, jitter
+from nodes.metrics import Metrics, drift
+from nodes.types import Mesh
+
+
+def _streamed_jitter(trajectory: np.ndarray) -> float:
+    """Jitter the Metrics node reports for a (T, V, 2) trajectory (V >= 44)."""
+    v = trajectory.shape[1]
+    mesh = Mesh(trajectory[0].astype(np.float32), np.zeros((1, 3), np.int32), np.arange(44))
+    node = Metrics("m")
+    node.open()
+    for frame in trajectory:
+        node.process(0, mesh=mesh, vertices=frame.astype(np.float32))
+    assert node.summary()["frames"] == len(trajectory) and v >= 44
+    return node.summary()["jitter_px"]
 
 
 def test_jitter_is_zero_for_constant_velocity_and_known_for_alternation():
-    t = np.arange(10)[:, None, None] * np.array([[[1.0, 2.0]]])
-    assert jitter(t) == 0.0
-    alt = np.zeros((6, 1, 2))
-    alt[1::2, 0, 0] = 1.0
-    assert np.isclose(jitter(alt), 2.0)
+    base = np.random.default_rng(1).uniform(0, 100, (50, 2))
+    steady = base[None] + np.arange(10)[:, None, None] * np.array([1.0, 2.0])
+    assert abs(_streamed_jitter(steady)) < 1e-4
+    alternating = np.repeat(base[None], 6, axis=0)
+    alternating[1::2, :, 0] += 1.0
+    assert np.isclose(_streamed_jitter(alternating), 2.0, atol=1e-4)
 
 
-def test_drift_and_summary():
+def test_drift_ratio():
     e = np.r_[np.full(20, 0.2), np.full(20, 0.6)]
     assert np.isclose(drift(e), 3.0)
-    s = error_summary(np.r_[np.arange(100.0), np.nan])
-    assert s["median"] == 49.5 and np.isclose(s["p95"], 94.05) and s["max"] == 99
 
 
 def test_streaming_histogram_percentiles_match_exact_ones():
