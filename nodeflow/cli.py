@@ -165,7 +165,7 @@ def _cmd_nodes(args: argparse.Namespace) -> int:
 
 
 def _cmd_graph(args: argparse.Namespace) -> int:
-    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set)
+    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set, require_inputs=False)
     if args.format == "png":
         if args.out is None:
             raise UsageError("--format png needs -o FILE.png")

@@ -16,6 +16,7 @@ def load_graph(
     overrides: list[str] | None = None,
     out_dir: str | Path | None = None,
     registry: Registry = REGISTRY,
+    require_inputs: bool = True,
 ) -> CompiledGraph:
     """Load a graph file and compile it against the registry.
 
@@ -31,10 +32,12 @@ def load_graph(
         The run's output folder, ``${out}`` in the graph.
     registry : Registry
         Where node types are looked up.
+    require_inputs : bool
+        False lets required inputs without a value be ``<name>`` placeholders.
 
     Raises
     ------
     nodeflow.errors.GraphInvalid
         Listing every problem found, each with file:line.
     """
-    return compile_graph(load_spec(path, inputs, overrides, out_dir), registry)
+    return compile_graph(load_spec(path, inputs, overrides, out_dir, require_inputs), registry)

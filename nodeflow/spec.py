@@ -161,8 +161,9 @@ class GraphSpec:
 class _Builder:
     """Flattens one graph file and its includes into a :class:`GraphSpec`."""
 
-    def __init__(self, spec: GraphSpec):
+    def __init__(self, spec: GraphSpec, require_inputs: bool = True):
         self.spec = spec
+        self.require_inputs = require_inputs
         self.aliases: dict[tuple[str, str], Ref | None] = {}
 
     def problem(self, loc: Location, message: str, **kw: Any) -> None:
@@ -219,6 +220,8 @@ class _Builder:
         for name, decl in declared.items():
             if name in values:
                 scope[name] = values[name]
+            elif decl.required and top and not self.require_inputs:
+                scope[name] = f"<{name}>"
             elif decl.required:
                 where = Location(CLI) if top else Location(fname, doc.line_of("inputs"))
                 how = f"give it with -i {name}=VALUE" if top else "pass it in the include's 'with:'"
@@ -561,6 +564,7 @@ def load_spec(
     inputs: dict[str, Any] | None = None,
     overrides: list[str] | None = None,
     out_dir: str | Path | None = None,
+    require_inputs: bool = True,
 ) -> GraphSpec:
     """Read a graph file into a flat :class:`GraphSpec`, collecting problems.
 
@@ -575,10 +579,13 @@ def load_spec(
         ``node.param=value``, ``node.type=Type`` or ``node.flow.key=value``.
     out_dir : str or Path, optional
         The run's output folder, available to the graph as ``${out}``.
+    require_inputs : bool
+        False fills required inputs that have no value with ``<name>``
+        placeholders (to draw or list a graph without running it).
     """
     path = Path(path)
     spec = GraphSpec(file=str(path), name=path.stem)
-    builder = _Builder(spec)
+    builder = _Builder(spec, require_inputs)
     values = {k: parse_scalar(v) if isinstance(v, str) else v for k, v in (inputs or {}).items()}
     base_scope: dict[str, Any] = {"out": str(out_dir) if out_dir is not None else ""}
     outputs = builder.load(path, values, {k: Location(f"{CLI} -i {k}=") for k in values}, "", {},

@@ -117,3 +117,15 @@ def test_graph_drawing(graph_file, capsys):
     assert dot.startswith('digraph "tiny"') and '"src" -> "a"' in dot
     assert main(["graph", str(graph_file()), "--format", "mermaid"]) == 0
     assert "src -- \"value → x\" --> a" in capsys.readouterr().out
+
+
+def test_graph_drawing_needs_no_values_for_required_inputs(graph_file, capsys):
+    path = graph_file("""
+        inputs: {n: {required: true}}
+        nodes:
+          src: {type: Counter, params: {count: 3}}
+          w: {type: CsvWriter, params: {path: "${n}.csv"}, inputs: {x: src.value}}
+    """)
+    assert main(["graph", str(path), "--format", "mermaid"]) == 0
+    assert main(["validate", str(path)]) == 2
+    assert "required input 'n' has no value" in capsys.readouterr().err
