@@ -63,11 +63,12 @@ class SpillArray:
         np.lib.format.write_array_header_1_0(fh, header)
         if not self.rows:
             return
-        data = np.memmap(self.path, self.dtype, "r", shape=(self.rows, *self.shape))
-        for start in range(0, self.rows, CHUNK_ROWS):
-            block = data[start : start + CHUNK_ROWS]
-            fh.write(np.ascontiguousarray(block if columns is None else block[:, columns]).tobytes())
-        del data
+        row_items = int(np.prod(self.shape))
+        with self.path.open("rb") as src:
+            for start in range(0, self.rows, CHUNK_ROWS):
+                n = min(CHUNK_ROWS, self.rows - start)
+                block = np.fromfile(src, self.dtype, count=n * row_items).reshape(n, *self.shape)
+                fh.write(np.ascontiguousarray(block if columns is None else block[:, columns]).tobytes())
 
     def close(self) -> None:
         if not self._file.closed:
