@@ -132,6 +132,8 @@ class SyntheticFace(Source):
         brightness: float = Field(0.06, ge=0, le=0.5, description="relative gain swing")
         noise: float = Field(1.0, ge=0, description="Gaussian noise sigma, gray levels")
         seed: int = Field(0, description="noise seed")
+        cut_at: int | None = Field(None, ge=1, description="from this frame on, a scene without a face "
+                                   "(scikit-image's coffee photo): tests loss detection")
 
     frame = Output(FRAME, "the rendered frame")
     truth = Output(Value(FaceTruth), "maps frame-0 points to this frame")
@@ -190,10 +192,20 @@ class SyntheticFace(Source):
             img += p.noise * rng.standard_normal(img.shape, dtype=np.float32)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
+    def _no_face(self) -> np.ndarray:
+        """A frame of another scene, the size of the clip (after ``cut_at``)."""
+        from skimage import data
+
+        scene = cv2.cvtColor(data.coffee(), cv2.COLOR_RGB2BGR)
+        return cv2.resize(scene, (self.params.width, self.params.height), interpolation=cv2.INTER_AREA)
+
     def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
         p = self.params
         rng = np.random.default_rng(p.seed)
         for t in range(p.frames):
+            if p.cut_at is not None and t >= p.cut_at:
+                yield round(t / p.fps * 1e6), {"frame": Frame(t, t / p.fps, self._no_face(), p.fps)}
+                continue
             frame = Frame(t, t / p.fps, self.render(t, rng), p.fps)
             landmarks = self.motion.forward(self.landmarks0, t).astype(np.float32)
             out = {"frame": frame, "truth": FaceTruth(self.motion, t), "landmarks": landmarks}

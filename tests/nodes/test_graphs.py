@@ -52,3 +52,13 @@ def test_shipped_graphs_conform_to_the_generated_schema():
     for path in sorted(GRAPHS.rglob("*.yaml")):
         errors = [e.message for e in validator.iter_errors(yaml.safe_load(path.read_text()))]
         assert errors == [], (path.name, errors[:3])
+
+
+def test_a_cut_to_a_scene_without_a_face_is_declared_lost(tmp_path):
+    graph = load_graph(GRAPHS / "demo.yaml", inputs={"frames": 40}, overrides=["src.cut_at=25"],
+                       out_dir=tmp_path)
+    outcome = run_graph(graph, tmp_path, progress=False)
+    assert outcome.status == "ok", outcome.error
+    valid = np.load(tmp_path / "capture.npz")["valid"]
+    assert valid[:25].all()
+    assert not valid[28:].any() and np.flatnonzero(~valid)[0] <= 27
