@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import glob
 import itertools
+import json
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -32,6 +33,7 @@ import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodeflow.cache import file_token
 from nodeflow.errors import UserError
 from nodeflow.node import Source
 from nodeflow.ports import Output
@@ -131,15 +133,9 @@ class CameraPair(Source):
         return stream_length(self.params.path, self.params.max_frames)
 
     def cache_token(self) -> str:
-        parts = []
-        for path in filter(None, (self.params.path, self.params.right)):
-            for name in sorted(glob.glob(path)) if glob.has_magic(path) else [path]:
-                try:
-                    st = Path(name).stat()
-                    parts.append(f"{name}:{st.st_size}:{st.st_mtime_ns}")
-                except OSError:
-                    parts.append(name)
-        return "|".join(parts)
+        parts = [file_token(name) for path in filter(None, (self.params.path, self.params.right))
+                 for name in (sorted(glob.glob(path)) if glob.has_magic(path) else [path])]
+        return json.dumps(parts)
 
     def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
         p = self.params

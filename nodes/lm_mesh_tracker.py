@@ -113,7 +113,8 @@ class Reference:
     The per-triangle sums the normal equations need are sparse products
     prepared here once: ``sum_matrix`` (F, N) sums pixels per triangle,
     ``bary_matrix`` (3F, N) weights them by β_k, ``pair_matrix`` (6F, N) by
-    β_k β_m (k ≤ m).
+    β_k β_m (k ≤ m); ``triangle_scale`` is 1 / the mean pixel count of the
+    covered triangles (the triangle-sum residuals' scale).
     """
 
     table: PixelTable
@@ -121,6 +122,7 @@ class Reference:
     sum_matrix: sp.csr_matrix
     bary_matrix: sp.csr_matrix
     pair_matrix: sp.csr_matrix
+    triangle_scale: float
 
 
 def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
@@ -142,7 +144,9 @@ def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
     pairs = np.stack([b[:, k] * b[:, m] for k, m in _PAIRS])
     pair = sp.csr_matrix((pairs.ravel(), ((np.arange(6)[:, None] * f + tri).ravel(), np.tile(cols, 6))),
                          shape=(6 * f, n))
-    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair)
+    covered = table.counts[table.counts > 0]
+    scale = 1.0 / max(float(covered.mean()), 1.0) if covered.size else 1.0
+    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair, scale)
 
 
 class MeshModel:
@@ -234,21 +238,24 @@ class MeshModel:
         out[self.order] = x
         return out
 
-    def harmonic_smoothness(self, from_reference: np.ndarray,
-                            from_previous: np.ndarray) -> tuple[float, np.ndarray]:
-        """Cost and gradient of the harmonic form (interior: deformation, boundary: frame motion)."""
-        r1 = self.harmonic @ from_reference.ravel()
-        r2 = self.boundary_umbrella @ from_previous.ravel()
-        return float(r1 @ r1 + r2 @ r2), self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
+    def smoothness(self, x: np.ndarray, x_prev: np.ndarray, form: str,
+                   eps: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """Cost, gradient (n,) and Gauss–Newton Hessian (band storage) of E_smooth at (V, 2) positions.
 
-    def smoothness(self, d: np.ndarray, form: str, eps: float) -> tuple[float, np.ndarray, sp.csr_matrix]:
-        """Cost, gradient (n,) and Gauss–Newton Hessian of E_smooth at displacement (V, 2)."""
-        flat = d.ravel()
+        ``harmonic`` measures the interior deformation from the mesh's reference
+        and the boundary motion from ``x_prev``; the other forms the motion from
+        ``x_prev``.
+        """
         if form == "harmonic":
-            raise ValueError("the harmonic form needs both displacements: use harmonic_smoothness()")
+            r1 = self.harmonic @ (x - self.mesh.vertices).ravel()
+            r2 = self.boundary_umbrella @ (x - x_prev).ravel()
+            grad = self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
+            return float(r1 @ r1 + r2 @ r2), grad, self.harmonic_bands
+        d = x - x_prev
+        flat = d.ravel()
         if form == "vector":
             r = self.umbrella @ flat
-            return float(r @ r), self.umbrella.T @ r, self.umbrella_h
+            return float(r @ r), self.umbrella.T @ r, self.umbrella_bands
         diff = d[self.edge_i] - d[self.edge_j]
         norm = np.sqrt((diff**2).sum(1) + eps**2)
         nv = self.mesh.n_vertices
@@ -258,7 +265,7 @@ class MeshModel:
         cols = np.stack([2 * self.edge_i, 2 * self.edge_i + 1, 2 * self.edge_j, 2 * self.edge_j + 1], 1)
         vals = np.stack([unit[:, 0], unit[:, 1], -unit[:, 0], -unit[:, 1]], 1)
         jac = sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(nv, self.n))
-        return float(r @ r), jac.T @ r, (jac.T @ jac).tocsr()
+        return float(r @ r), jac.T @ r, self.to_bands(jac.T @ jac)
 
 
 def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
@@ -290,22 +297,23 @@ def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool) -> t
     return ref.intensity - (gain * value + bias), gain
 
 
+def _residual_cost(ref: Reference, r: np.ndarray, kind: str) -> float:
+    """E_data of one reference from its per-pixel residuals (N,), for each data term."""
+    if kind == "triangle_sum":
+        rt = (ref.sum_matrix @ r) * ref.triangle_scale
+        return float(rt @ rt)
+    if kind == "normalised":
+        return float(r @ r - ((ref.sum_matrix @ r) ** 2 / np.maximum(ref.table.counts, 1)).sum())
+    return float(r @ r)
+
+
 def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, photometric: bool) -> float:
     """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
     stack = frame_stack(frame)
     cost = 0.0
     for ref in refs:
-        r, _ = _photometric_residual(ref, sample_bilinear(stack, ref.table.warp(x))[:, :1].astype(np.float64),
-                                     photometric)
-        if kind == "triangle_sum":
-            counts = ref.table.counts
-            rt = (ref.sum_matrix @ r) / max(float(counts[counts > 0].mean()), 1.0)
-            cost += float(rt @ rt)
-        elif kind == "normalised":
-            r_sum = ref.sum_matrix @ r
-            cost += float(r @ r - (r_sum**2 / np.maximum(ref.table.counts, 1)).sum())
-        else:
-            cost += float(r @ r)
+        s = sample_bilinear(stack, ref.table.warp(x))[:, :1].astype(np.float64)
+        cost += _residual_cost(ref, _photometric_residual(ref, s, photometric)[0], kind)
     return cost
 
 
@@ -319,32 +327,25 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
         s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
         r, gain = _photometric_residual(ref, s, photometric)
         g = gain * s[:, 1:]
-        u_sum = _per_vertex(ref.bary_matrix @ g, f)
         if kind == "triangle_sum":
-            counts = ref.table.counts
-            scale = 1.0 / max(float(counts[counts > 0].mean()), 1.0)
-            ut = u_sum * scale
-            rt = (ref.sum_matrix @ r) * scale
-            cost += float(rt @ rt)
+            ut = _per_vertex(ref.bary_matrix @ g, f) * ref.triangle_scale
+            rt = (ref.sum_matrix @ r) * ref.triangle_scale
             blocks += ut[:, :, None] * ut[:, None, :]
             gt = -ut * rt[:, None]
         else:
             if robust > 0:
                 scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
-                w = np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12))
-                g, r = g * np.sqrt(w)[:, None], r * np.sqrt(w)
+                w = np.sqrt(np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12)))
+                g, r = g * w[:, None], r * w
             gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
-            block = _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
+            blocks += _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
             gt = -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f)
             if kind == "normalised":
+                u_sum = _per_vertex(ref.bary_matrix @ g, f)
                 n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
-                r_sum = ref.sum_matrix @ r
-                block -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
-                gt += u_sum * (r_sum / n_t)[:, None]
-                cost += float(r @ r - (r_sum**2 / n_t).sum())
-            else:
-                cost += float(r @ r)
-            blocks += block
+                blocks -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
+                gt += u_sum * ((ref.sum_matrix @ r) / n_t)[:, None]
+        cost += _residual_cost(ref, r, kind)
         grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
     return cost, grad, blocks
 
@@ -366,15 +367,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
                                         params.robust)
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
-            harmonic = params.smoothness == "harmonic"
-            trace = model.harmonic_trace if harmonic else model.smooth_trace
+            trace = model.harmonic_trace if params.smoothness == "harmonic" else model.smooth_trace
             scale = params.lam * max(float(bands[u].mean()), 1e-12) / trace
-            if harmonic:
-                sc, sg = model.harmonic_smoothness(pos - model.mesh.vertices, pos - x_prev)
-                smooth = model.harmonic_bands
-            else:
-                sc, sg, sh = model.smoothness(pos - x_prev, params.smoothness, params.eps)
-                smooth = model.umbrella_bands if params.smoothness == "vector" else model.to_bands(sh)
+            sc, sg, smooth = model.smoothness(pos, x_prev, params.smoothness, params.eps)
             cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
         return cost, grad, bands
 

@@ -32,6 +32,7 @@ import scipy.sparse as sp
 from pydantic import BaseModel, ConfigDict, Field
 from scipy import ndimage
 
+from nodeflow.cache import file_token
 from nodeflow.errors import UserError
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
@@ -161,7 +162,7 @@ class SyntheticFace(Source):
 
     def cache_token(self) -> str:
         paths = [self.params.image, self.params.landmarks]
-        return json.dumps([_stat(x) for x in paths if x and x != "astronaut"])
+        return json.dumps([file_token(x) for x in paths if x and x != "astronaut"])
 
     def source_map(self, t: int) -> tuple[np.ndarray, np.ndarray]:
         """For every pixel of frame ``t``, where it comes from in frame 0: (map_x, map_y) float32.
@@ -213,10 +214,3 @@ class SyntheticFace(Source):
                 out["first_landmarks"] = landmarks
             yield round(t / p.fps * 1e6), out
 
-
-def _stat(path: str) -> list:
-    try:
-        st = Path(path).stat()
-        return [path, st.st_size, st.st_mtime_ns]
-    except OSError:
-        return [path]
