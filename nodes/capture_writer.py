@@ -91,8 +91,8 @@ class CaptureWriter(Node):
             self._mesh = mesh
         valid = vertices is not None and mesh is not None
         if self._mesh is not None:
-            nan = np.full((self._mesh.n_vertices, 2), np.nan, np.float32)
-            self._vertices.append(vertices if valid else nan)
+            self._vertices.append(vertices if valid else np.full((self._mesh.n_vertices, 2), np.nan,
+                                                                 np.float32))
         self._meta.append((frame.index, frame.time_s, timestamp, bool(valid)))
         features = vertices[self._mesh.feature_index] if valid else None
         if self._csv is not None:

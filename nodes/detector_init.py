@@ -34,7 +34,6 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.landmarks_io import read_landmarks
 from nodes.markup import load_markup
 from nodes.types import FRAME, POINTS, Frame
 
@@ -99,12 +98,7 @@ class DetectorInit(Node):
         self.markup = load_markup(p.markup)
         self.detector = HaarFaceDetector(p.scale_factor, p.min_neighbors, p.min_face)
         self.shape = mean_shape()
-        self._file_points = None
-        if p.points is not None:
-            raw = read_landmarks(p.points)
-            self._file_points = self.markup.select(raw) if len(raw) == 68 else raw.astype(np.float32)
-            if len(self._file_points) != self.markup.size:
-                raise UserError(f"{p.points}: expected 68 or {self.markup.size} points, got {len(raw)}")
+        self._file_points = None if p.points is None else self.markup.read_points(p.points)
         self.reset()
         self.frames = 0
         self.faces = 0

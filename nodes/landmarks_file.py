@@ -17,13 +17,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.landmarks_io import read_landmarks
 from nodes.markup import load_markup
 from nodes.types import FRAME, POINTS, Frame
 
@@ -40,15 +38,7 @@ class LandmarksFile(Node):
     points = Output(POINTS, description="feature points in markup order, px")
 
     def open(self) -> None:
-        markup = load_markup(self.params.markup)
-        raw = read_landmarks(self.params.path)
-        if len(raw) == 68:
-            self._points = markup.select(raw)
-        elif len(raw) == markup.size:
-            self._points = raw.astype(np.float32)
-        else:
-            raise UserError(f"{self.params.path}: {len(raw)} points; expected 68 iBUG landmarks or "
-                            f"the {markup.size} points of markup '{markup.name}'")
+        self._points = load_markup(self.params.markup).read_points(self.params.path)
         self._sent = False
 
     def reset(self) -> None:

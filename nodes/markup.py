@@ -15,6 +15,7 @@ import numpy as np
 import yaml
 
 from nodeflow.errors import UserError
+from nodes.landmarks_io import read_landmarks
 
 MARKUP_DIR = Path(__file__).parent / "markups"
 
@@ -51,6 +52,16 @@ class Markup:
     def group_of_points(self) -> list[str]:
         """Group name of each point, in order."""
         return [name for name, group in self.groups.items() for _ in group]
+
+    def read_points(self, path: str) -> np.ndarray:
+        """(size, 2) float32 markup points from a landmarks file of 68 iBUG points or of these points."""
+        raw = read_landmarks(path)
+        if len(raw) == 68:
+            return self.select(raw)
+        if len(raw) == self.size:
+            return raw.astype(np.float32)
+        raise UserError(f"{path}: {len(raw)} points; expected 68 iBUG landmarks or the {self.size} "
+                        f"points of markup '{self.name}'")
 
     def select(self, landmarks: np.ndarray) -> np.ndarray:
         """(68, 2) source landmarks → (size, 2) float32 markup points."""
