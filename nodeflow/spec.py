@@ -86,6 +86,16 @@ class Ref:
     location: Location = field(default_factory=lambda: Location(CLI))
     latest: bool = False
 
+    def onto(self, target: Ref) -> Ref:
+        """This reference (as written, at its location) pointed at ``target``'s port.
+
+        Used where a reference names a subgraph's stream input or output: the
+        modes of both apply and this one's ``initial`` wins.
+        """
+        return Ref(target.node, target.port, self.back_edge or target.back_edge,
+                   self.initial if self.initial is not None else target.initial, self.location,
+                   self.latest or target.latest)
+
     def text(self) -> str:
         mode = "@prev" if self.back_edge else "@latest" if self.latest else ""
         return f"{self.node}.{self.port}{mode}"
@@ -440,9 +450,7 @@ class _Builder:
                     self.problem(loc, f"stream input '{m['port']}' is not connected by the include",
                                  node=node, field=what)
                 return None
-            return Ref(outer.node, outer.port, back_edge or outer.back_edge,
-                       initial if initial is not None else outer.initial, loc,
-                       latest or outer.latest)
+            return Ref("", "", back_edge, initial, loc, latest).onto(outer)
         return Ref(prefix + m["node"], m["port"], back_edge, initial, loc, latest)
 
     def resolve_aliases(self) -> None:
@@ -451,10 +459,7 @@ class _Builder:
             target = self.aliases.get((ref.node, ref.port))
             if target is None:
                 return ref
-            target = resolve(target)
-            return Ref(target.node, target.port, ref.back_edge or target.back_edge,
-                       ref.initial if ref.initial is not None else target.initial, ref.location,
-                       ref.latest or target.latest)
+            return ref.onto(resolve(target))
         for spec in self.spec.nodes.values():
             spec.inputs = {port: resolve(ref) for port, ref in spec.inputs.items()}
         self.spec.outputs = {name: resolve(ref) for name, ref in self.spec.outputs.items()}
