@@ -1,4 +1,9 @@
-"""The ``nodeflow`` command: run, validate, nodes, graph, schema.
+"""The ``nodeflow`` command: run, validate, nodes, graph, schema, and commands added by plugins.
+
+A package adds commands through an entry point in the group
+``nodeflow.commands``: a function ``register(subparsers)`` that adds its
+sub-parsers and sets ``handler`` (a function of the parsed arguments that
+returns the exit code) with ``set_defaults``.
 
 Errors are printed as messages naming what is wrong and where, with exit
 codes: 0 ok, 1 a node failed, 2 the graph or the command line is invalid,
@@ -9,8 +14,10 @@ the traceback of an unexpected error.
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import json
 import sys
+import warnings
 from pathlib import Path
 
 from nodeflow import __version__
@@ -29,6 +36,8 @@ from nodeflow.graph import load_graph
 from nodeflow.registry import REGISTRY
 from nodeflow.runs import expand_over, run_graph, run_many
 from nodeflow.schema import graph_schema
+
+COMMAND_ENTRY_POINTS = "nodeflow.commands"
 
 
 class UsageError(NodeflowError):
@@ -90,6 +99,12 @@ def _parser() -> argparse.ArgumentParser:
 
     schema = sub.add_parser("schema", help="JSON Schema of graph files, for editors")
     schema.add_argument("-o", "--out", type=Path, help="write to this file instead of stdout")
+    for entry in importlib.metadata.entry_points(group=COMMAND_ENTRY_POINTS):
+        try:
+            entry.load()(sub)
+        except Exception as exc:
+            warnings.warn(f"nodeflow command plugin '{entry.name}' ({entry.value}) failed to load: {exc}",
+                          stacklevel=1)
     return parser
 
 
@@ -189,7 +204,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nodeflow`` console script; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
-        return COMMANDS[args.command](args)
+        handler = getattr(args, "handler", None) or COMMANDS[args.command]
+        return handler(args)
     except NodeflowError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -129,3 +129,43 @@ def test_graph_drawing_needs_no_values_for_required_inputs(graph_file, capsys):
     assert main(["graph", str(path), "--format", "mermaid"]) == 0
     assert main(["validate", str(path)]) == 2
     assert "required input 'n' has no value" in capsys.readouterr().err
+
+
+class _FakeEntryPoint:
+    name, value = "hello", "tests.nodeflow.test_cli:register_hello"
+
+    @staticmethod
+    def load():
+        return register_hello
+
+
+class _BrokenEntryPoint:
+    name, value = "broken", "nowhere:register"
+
+    @staticmethod
+    def load():
+        raise ImportError("no module named nowhere")
+
+
+def register_hello(sub):
+    hello = sub.add_parser("hello", help="say hello")
+    hello.add_argument("--who", default="world")
+    hello.set_defaults(handler=lambda args: print(f"hello {args.who}") or 0)
+
+
+def test_plugin_commands_come_from_entry_points_and_a_broken_one_only_warns(monkeypatch, capsys):
+    import importlib.metadata
+
+    from nodeflow import cli
+
+    real = importlib.metadata.entry_points
+
+    def fake(group=None, **kw):
+        if group == cli.COMMAND_ENTRY_POINTS:
+            return [_FakeEntryPoint, _BrokenEntryPoint]
+        return real(group=group, **kw)
+
+    monkeypatch.setattr(cli.importlib.metadata, "entry_points", fake)
+    with pytest.warns(UserWarning, match="'broken'.*failed to load"):
+        assert main(["hello", "--who", "nodeflow"]) == 0
+    assert "hello nodeflow" in capsys.readouterr().out
