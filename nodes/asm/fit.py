@@ -1,0 +1,135 @@
+"""Multi-resolution ASM search (Cootes et al. 1995, §4–5).
+
+From a starting shape, coarse to fine: at each pyramid level, every
+landmark looks along its contour normal for the offset whose profile is
+closest (Mahalanobis) to its model, sub-pixel by a parabola through the
+costs; the shape model is fitted to the suggested points with its parameters
+held within ±limit standard deviations; a level ends when most landmarks
+stop moving or after a set number of iterations.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from nodes.asm.detect import Detection
+from nodes.asm.face_frame import FaceFrame, face_frame
+from nodes.asm.layout import ibug68
+from nodes.asm.model_file import ASMModel
+from nodes.asm.patches import gradient_patches, patch_costs, sample_grids, search_patches
+from nodes.asm.profiles import search_offsets
+from nodes.asm.regression import apply_stage
+from nodes.asm.shape_model import Similarity
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """An ASM fit.
+
+    Attributes
+    ----------
+    points : (N, 2) float64, image px
+    params : (K,) shape parameters
+    score : float
+        Mean Mahalanobis distance of the final profiles per profile value
+        (about 1 for a typical training face; large when no face is there).
+    iterations : int
+        Search iterations over all levels.
+    ms : float
+        Time taken, milliseconds.
+    """
+
+    points: np.ndarray
+    params: np.ndarray
+    score: float
+    iterations: int
+    ms: float
+
+
+def _subpixel(costs: np.ndarray) -> np.ndarray:
+    """(N,) offset of each row's minimum, refined by a parabola through its neighbours."""
+    best = np.argmin(costs, axis=1)
+    inner = np.clip(best, 1, costs.shape[1] - 2)
+    rows = np.arange(len(costs))
+    left, mid, right = costs[rows, inner - 1], costs[rows, inner], costs[rows, inner + 1]
+    denom = left - 2 * mid + right
+    shift = np.where((denom > 1e-12) & (inner == best), 0.5 * (left - right) / np.maximum(denom, 1e-12), 0.0)
+    return best + np.clip(shift, -0.5, 0.5)
+
+
+def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
+    """Fit the model to ``gray`` (H, W) from a starting shape ``start`` (N, 2) image px.
+
+    ``settings.search`` picks the search: ``regression`` (the regression
+    stages, each followed by the constrained shape-model fit), ``profiles``
+    (the classical multi-resolution profile search), or ``regression+profiles``
+    (the first refined by the second at level 0).
+    """
+    t0 = time.perf_counter()
+    s, shape_model = model.settings, model.shape_model
+    frame = face_frame(gray, start, s.reference_radius, s.side_radii, s.levels)
+    pose, b = shape_model.fit(frame.to_crop(start))
+    iterations = 0
+    if s.search in ("regression", "regression+profiles"):
+        pose, b, iterations = _regression_search(model, frame, pose, b)
+    if s.search != "regression":
+        levels = range(s.levels - 1, -1, -1) if s.search == "profiles" else [0]
+        pose, b, more = _profile_search(model, frame, pose, b, levels)
+        iterations += more
+    x = shape_model.image_shape(pose, b)
+    return FitResult(frame.to_image(x), b, fit_score(model, frame.levels[0], x, pose.angle), iterations,
+                     1000 * (time.perf_counter() - t0))
+
+
+def _regression_search(model: ASMModel, frame: FaceFrame, pose: Similarity,
+                       b: np.ndarray) -> tuple[Similarity, np.ndarray, int]:
+    for stage in model.stages:
+        pose, b = apply_stage(stage, model.basis, model.shape_model, frame, pose, b)
+    return pose, b, len(model.stages)
+
+
+def _profile_search(model: ASMModel, frame: FaceFrame, pose: Similarity, b: np.ndarray,
+                    levels: list | range) -> tuple[Similarity, np.ndarray, int]:
+    s, shape_model, layout = model.settings, model.shape_model, ibug68()
+    iterations = 0
+    for level in levels:
+        image, unit = frame.levels[level], 2.0**level
+        for _ in range(s.iterations):
+            x = shape_model.image_shape(pose, b) / unit
+            if s.profile == "2d":
+                moves, _ = search_patches(image, x, pose.angle, model.patch_models[level], s.patch_half,
+                                          s.patch_reach)
+            else:
+                normals = layout.normals(x)
+                _, costs = search_offsets(image, x, normals, model.profile_mean[level],
+                                          model.profile_inv_cov[level], s.reach)
+                moves = (_subpixel(costs) - s.reach)[:, None] * normals
+            pose, b = shape_model.fit((x + moves) * unit, b=b)
+            iterations += 1
+            if np.mean(np.linalg.norm(moves, axis=1) <= 1.0) >= s.converged:
+                break
+    return pose, b, iterations
+
+
+def fit_score(model: ASMModel, image: np.ndarray, points: np.ndarray, angle: float) -> float:
+    """Mean Mahalanobis distance per value of the level-0 patches at ``points`` (N, 2, crop px)."""
+    half = model.settings.patch_half
+    desc = gradient_patches(sample_grids(image, points, angle, half + 1), half)
+    return float(np.mean(patch_costs(desc, model.patch_models[0])) / desc.shape[-1])
+
+
+def start_shape(model: ASMModel, detection: Detection, params: np.ndarray | None = None) -> np.ndarray:
+    """(N, 2) image px: the detector kind's mean box shape placed in the detection.
+
+    With ``params`` (a previous fit's shape parameters) the starting shape is
+    that shape, posed like the box shape.
+    """
+    box = model.box_shapes.get(detection.kind, model.box_shapes["frontal"])
+    placed = detection.place(box)
+    if params is None:
+        return placed
+    pose, _ = model.shape_model.fit(placed, iterations=1)
+    return model.shape_model.image_shape(pose, model.shape_model.constrain(params))

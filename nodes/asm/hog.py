@@ -1,0 +1,43 @@
+"""Histograms of oriented gradients around landmarks, on face-aligned grids.
+
+Each landmark gets a ``cells`` x ``cells`` grid of square cells of ``cell``
+pixels (of its pyramid level), rotated with the face; per cell, gradient
+magnitudes voted into ``bins`` signed orientations relative to the face's
+angle (linear interpolation between the two nearest bins). Each landmark's
+histogram is L2-normalised, clipped at 0.2 and renormalised (as in SIFT).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int, cells: int = 3,
+                 bins: int = 8) -> np.ndarray:
+    """(N, cells·cells·bins) float32 descriptors of ``points`` (N, 2) in ``image`` (H, W) float32."""
+    side = cell * cells
+    t = np.arange(side + 2, dtype=np.float32) - np.float32((side + 1) / 2)
+    u, v = np.meshgrid(t, t)
+    c, s = np.float32(np.cos(angle)), np.float32(np.sin(angle))
+    n = len(points)
+    px = points[:, 0].astype(np.float32)[:, None, None] + (c * u - s * v)
+    py = points[:, 1].astype(np.float32)[:, None, None] + (s * u + c * v)
+    g = cv2.remap(image, px.reshape(n, -1), py.reshape(n, -1), cv2.INTER_LINEAR,
+                  borderMode=cv2.BORDER_REPLICATE).reshape(n, side + 2, side + 2)
+    gu = g[:, 1:-1, 2:] - g[:, 1:-1, :-2]
+    gv = g[:, 2:, 1:-1] - g[:, :-2, 1:-1]
+    mag = np.sqrt(gu * gu + gv * gv)
+    pos = (np.arctan2(gv, gu) % (2 * np.pi)) * (bins / (2 * np.pi))
+    low = np.floor(pos).astype(np.intp) % bins
+    frac = (pos - np.floor(pos)).astype(np.float32)
+    row = np.arange(side) // cell
+    cell_index = (np.arange(n)[:, None, None] * cells + row[None, :, None]) * cells + row[None, None, :]
+    first = cell_index * bins + low
+    slots = np.concatenate([first.ravel(), (cell_index * bins + (low + 1) % bins).ravel()])
+    weights = np.concatenate([(mag * (1 - frac)).ravel(), (mag * frac).ravel()])
+    hist = np.bincount(slots, weights, minlength=n * cells * cells * bins).astype(np.float32).reshape(n, -1)
+    hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6
+    np.minimum(hist, 0.2, out=hist)
+    hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6
+    return hist

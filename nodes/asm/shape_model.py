@@ -1,0 +1,148 @@
+"""Point distribution model: generalised Procrustes alignment and PCA of landmark shapes.
+
+Shapes are (N, 2) arrays of pixel coordinates. The model frame is the
+Procrustes mean, centred and scaled to a root-mean-square radius of
+``reference_radius`` pixels, so a pose scale of 1 means "the size the
+profile models were trained at".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Similarity:
+    """x ↦ scale · R(angle) · x + shift, applied to (..., 2) points."""
+
+    scale: float
+    angle: float
+    shift: np.ndarray
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        c, s = np.cos(self.angle), np.sin(self.angle)
+        rot = self.scale * np.array([[c, -s], [s, c]])
+        return points @ rot.T + self.shift
+
+    def invert(self, points: np.ndarray) -> np.ndarray:
+        c, s = np.cos(self.angle), np.sin(self.angle)
+        rot = np.array([[c, s], [-s, c]]) / self.scale
+        return (points - self.shift) @ rot.T
+
+
+def align_similarity(source: np.ndarray, target: np.ndarray, weights: np.ndarray | None = None) -> Similarity:
+    """The similarity taking ``source`` (N, 2) closest to ``target`` (N, 2), weighted least squares."""
+    w = np.ones(len(source)) if weights is None else np.asarray(weights, np.float64)
+    w = w / w.sum()
+    cs, ct = w @ source, w @ target
+    zs = (source[:, 0] - cs[0]) + 1j * (source[:, 1] - cs[1])
+    zt = (target[:, 0] - ct[0]) + 1j * (target[:, 1] - ct[1])
+    a = np.sum(w * np.conj(zs) * zt) / max(np.sum(w * np.abs(zs) ** 2), 1e-12)
+    scale, angle = float(abs(a)), float(np.angle(a))
+    rotated = Similarity(scale, angle, np.zeros(2)).apply(cs)
+    return Similarity(scale, angle, ct - rotated)
+
+
+def rms_radius(shape: np.ndarray) -> float:
+    """Root-mean-square distance of the points (N, 2) from their centroid, px."""
+    return float(np.sqrt(np.mean(np.sum((shape - shape.mean(axis=0)) ** 2, axis=1))))
+
+
+def procrustes(shapes: np.ndarray, reference_radius: float,
+               iterations: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Generalised Procrustes alignment.
+
+    Parameters
+    ----------
+    shapes : (S, N, 2) float
+    reference_radius : float
+        RMS radius the mean is scaled to, px.
+
+    Returns
+    -------
+    mean : (N, 2) centred mean shape
+    aligned : (S, N, 2) every shape aligned to the mean by a similarity
+    """
+    mean = shapes[0] - shapes[0].mean(axis=0)
+    mean *= reference_radius / rms_radius(mean)
+    aligned = shapes
+    for _ in range(iterations):
+        aligned = np.stack([align_similarity(s, mean).apply(s) for s in shapes])
+        new = align_similarity(aligned.mean(axis=0), mean).apply(aligned.mean(axis=0))
+        new -= new.mean(axis=0)
+        new *= reference_radius / rms_radius(new)
+        converged = np.abs(new - mean).max() < 1e-6 * reference_radius
+        mean = new
+        if converged:
+            break
+    return mean, aligned
+
+
+@dataclass(frozen=True)
+class ShapeModel:
+    """x = mean + modes @ b, b limited to ±limit·sqrt(variances).
+
+    Attributes
+    ----------
+    mean : (N, 2) model-frame mean shape, px at the reference scale
+    modes : (2N, K) orthonormal modes (columns), x-y interleaved
+    variances : (K,) variance of each mode, px²
+    limit : float
+        Bound on each parameter in standard deviations.
+    """
+
+    mean: np.ndarray
+    modes: np.ndarray
+    variances: np.ndarray
+    limit: float = 3.0
+
+    @classmethod
+    def train(cls, shapes: np.ndarray, reference_radius: float, variance_kept: float,
+              limit: float = 3.0) -> tuple[ShapeModel, np.ndarray]:
+        """PCA of Procrustes-aligned shapes (S, N, 2) keeping ``variance_kept`` of the variance.
+
+        Returns the model and the aligned shapes (S, N, 2).
+        """
+        mean, aligned = procrustes(shapes, reference_radius)
+        dev = (aligned - mean).reshape(len(shapes), -1)
+        _, sing, vt = np.linalg.svd(dev, full_matrices=False)
+        var = sing**2 / max(len(shapes) - 1, 1)
+        k = int(np.searchsorted(np.cumsum(var) / var.sum(), variance_kept) + 1)
+        return cls(mean, vt[:k].T.copy(), var[:k].copy(), limit), aligned
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.variances)
+
+    def shape(self, b: np.ndarray) -> np.ndarray:
+        """(N, 2) model-frame shape of parameters b (K,)."""
+        return self.mean + (self.modes @ b).reshape(-1, 2)
+
+    def params(self, shape: np.ndarray) -> np.ndarray:
+        """(K,) parameters of a model-frame shape (N, 2), unconstrained."""
+        return self.modes.T @ (shape - self.mean).ravel()
+
+    def constrain(self, b: np.ndarray) -> np.ndarray:
+        bound = self.limit * np.sqrt(self.variances)
+        return np.clip(b, -bound, bound)
+
+    def fit(self, target: np.ndarray, weights: np.ndarray | None = None, b: np.ndarray | None = None,
+            iterations: int = 4) -> tuple[Similarity, np.ndarray]:
+        """Pose and constrained parameters whose shape best matches image points ``target`` (N, 2)."""
+        b = np.zeros(self.n_modes) if b is None else b
+        pose = align_similarity(self.shape(b), target, weights)
+        for _ in range(iterations):
+            pose = align_similarity(self.shape(b), target, weights)
+            b = self.constrain(self.params(pose.invert(target)))
+        return pose, b
+
+    def moved_pose(self, pose: Similarity, move: np.ndarray) -> Similarity:
+        """``pose`` changed by a relative move (4,): log scale, angle (rad), shift in posed mean radii."""
+        radius = rms_radius(self.mean) * pose.scale
+        return Similarity(pose.scale * np.exp(move[0]), pose.angle + move[1], pose.shift + radius * move[2:])
+
+    def image_shape(self, pose: Similarity, b: np.ndarray) -> np.ndarray:
+        """(N, 2) image points of pose and parameters."""
+        return pose.apply(self.shape(b))

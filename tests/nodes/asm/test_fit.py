@@ -1,0 +1,54 @@
+"""Fitting with the shipped model: from a perturbed true shape back to the truth; speed recorded."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nodes.asm.dataset import find_faces
+from nodes.asm.detect import FaceDetector
+from nodes.asm.evaluate import nme
+from nodes.asm.fit import fit_asm, start_shape
+from nodes.asm.model_file import ASMModel
+from nodes.asm.shape_model import Similarity
+
+
+def _validation_faces(shared_data, model, count):
+    held_out = set(model.meta["validation_faces"])
+    return [f for f in find_faces(shared_data / "faces68" / "train") if f.name in held_out][:count]
+
+
+def test_fitting_from_a_perturbed_true_shape_converges_back(shared_data):
+    model = ASMModel.load()
+    rng = np.random.default_rng(0)
+    before, after = [], []
+    for face in _validation_faces(shared_data, model, 12):
+        gray, truth = face.load()
+        centre = truth.mean(axis=0)
+        move = Similarity(np.exp(rng.choice([-1, 1]) * 0.1), rng.choice([-1, 1]) * 0.1, np.zeros(2))
+        start = move.apply(truth - centre) + centre + rng.choice([-1, 1], 2) * 6
+        fit = fit_asm(model, gray, start)
+        before.append(nme(start, truth).mean())
+        after.append(nme(fit.points, truth).mean())
+    assert np.median(before) > 0.09
+    assert np.median(after) < 0.6 * np.median(before)
+    assert np.median(after) < 0.07
+
+
+def test_fitting_from_a_detection_and_the_fit_score_separates_faces_from_noise(shared_data):
+    model = ASMModel.load()
+    detector = FaceDetector()
+    face_scores, errors = [], []
+    for face in _validation_faces(shared_data, model, 8):
+        gray, truth = face.load()
+        detection = detector.detect(gray)
+        if detection is None:
+            continue
+        fit = fit_asm(model, gray, start_shape(model, detection))
+        face_scores.append(fit.score)
+        errors.append(nme(fit.points, truth).mean())
+        assert fit.points.shape == (68, 2) and fit.ms > 0
+    assert len(errors) >= 6 and np.median(errors) < 0.08
+    rng = np.random.default_rng(1)
+    noise = rng.integers(0, 255, gray.shape, dtype=np.uint8)
+    noise_fit = fit_asm(model, noise, start_shape(model, detection))
+    assert noise_fit.score > np.median(face_scores)
