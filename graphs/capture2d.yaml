@@ -1,19 +1,19 @@
-# Monocular capture of any clip: the face is detected on the first frame (or
-# its points are read from a file), tracked, declared lost when tracking
+# Monocular capture of any clip: the face's landmarks are found on the first
+# frame by the Active Shape Model (or read from a file), tracked, declared lost when tracking
 # fails, and re-detected until it comes back.
 #   nodeflow run graphs/capture2d.yaml -i video=CLIP.mp4 [-i points=FIRST.pts] -o OUT
 name: capture2d
 description: video -> tracked face mesh (capture.npz, capture.csv, overlay.mp4, metrics.json)
 inputs:
   video: {required: true, description: "video file, image glob or camera:N"}
-  points: {default: null, description: "first-frame points (.pts, .json or .csv; 68 iBUG or 44) instead of the detector"}
+  points: {default: null, description: "first-frame points (.pts, .json or .csv; 68 iBUG or 44) instead of the ASM on the first frame"}
   vertices: {default: 300, description: approximate mesh vertex count}
 nodes:
   src:
     type: CameraPair
     params: {path: "${video}"}
   init:
-    type: DetectorInit
+    type: ASMInit
     params: {points: "${points}"}
     inputs: {frame: src.frame, redetect: capture.lost@prev}
   capture:

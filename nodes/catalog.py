@@ -1,9 +1,9 @@
 """The face-capture node types, as registered through the ``nodeflow.nodes`` entry point."""
 
+from nodes.asm_init import ASMInit
 from nodes.camera_pair import CameraPair
 from nodes.capture_writer import CaptureWriter
 from nodes.delaunay import Delaunay
-from nodes.detector_init import DetectorInit
 from nodes.feature_vertices import FeatureVertices
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
@@ -17,7 +17,7 @@ from nodes.synthetic_face import SyntheticFace
 from nodes.tracking_monitor import TrackingMonitor
 
 __nodeflow_nodes__ = [
-    CameraPair, SyntheticFace, LandmarksFile, DetectorInit, MarkupSelect, Delaunay, LKTracker,
+    CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,
     ParticleFilter, LaplacianInit, LMMeshTracker, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
     CaptureWriter,
 ]

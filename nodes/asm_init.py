@@ -1,0 +1,140 @@
+"""ASMInit: the face's landmarks on the first frame and on every re-detection.
+
+Variants (``variant``):
+
+* ``asm`` (default) — OpenCV cascade detection, then the multi-resolution
+  Active Shape Model search (:mod:`nodes.asm`) from the detector kind's mean
+  shape; on a re-detection the search starts from the last good shape's
+  parameters posed in the new box.
+* ``box`` — the detector kind's mean shape in the box, no search (ablation).
+* ``file`` — the first frame's points from ``points`` (iBUG ``.pts``, JSON or
+  CSV; 68 landmarks or the markup's points), for manual correction;
+  re-detections use the ASM.
+
+With ``points`` set, any variant takes the first frame from that file.
+It runs on the first frame and whenever ``redetect`` is true (the tracking
+monitor's ``lost``, through a back edge) until a face is found. "No face" is
+a normal result (``found`` is false); a run in which no face was ever found
+ends with :class:`NoFaceError` (exit code 4).
+
+YAML::
+
+    init:
+      type: ASMInit
+      params: {variant: asm}
+      inputs: {frame: src.frame, redetect: capture.lost@prev}
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from nodeflow.errors import UserError
+from nodeflow.node import Node
+from nodeflow.ports import Array, Input, Output, Value
+from nodes.asm.detect import FaceDetector
+from nodes.asm.fit import fit_asm, start_shape
+from nodes.asm.model_file import ASMModel
+from nodes.landmarks_io import read_landmarks
+from nodes.markup import load_markup
+from nodes.types import FRAME, POINTS, Frame
+
+LANDMARKS = Array((68, 2), "float32")
+
+
+class NoFaceError(UserError):
+    """No face in the whole clip."""
+
+    exit_code = 4
+
+
+class ASMInit(Node):
+    """Face landmarks by detection and Active Shape Model search (first frame, re-detection)."""
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        variant: Literal["asm", "box", "file"] = Field("asm", description="asm search, detector box, or file")
+        model: str | None = Field(None, description="ASM model file (.npz; default: the shipped model)")
+        search: Literal["regression", "profiles", "regression+profiles"] | None = Field(
+            None, description="landmark search (default: the model's, regression)")
+        profile: Literal["2d", "1d"] | None = Field(None, description="profiles (default: the model's)")
+        markup: str = Field("capture44", description="markup of the capture")
+        points: str | None = Field(None, description="first-frame landmarks file (.pts / .json / .csv)")
+        seed_from_last: bool = Field(True, description="re-detections start from the last good shape")
+        min_neighbors: int = Field(3, ge=1, description="cascade detections needed to accept a face")
+        confirm_fallbacks: bool = Field(True, description="a second cascade must confirm rotated / profile "
+                                        "detections (fewer false faces in video)")
+        min_face: float = Field(0.15, gt=0, le=1, description="smallest face, share of the frame side")
+
+    frame = Input(FRAME, description="frames")
+    redetect = Input(Value(bool), optional=True, description="look for the face again (back edge)")
+    points = Output(POINTS, description="feature points in markup order, px")
+    landmarks = Output(LANDMARKS, description="the 68 iBUG landmarks, px (NaN when read from a markup file)")
+    found = Output(Value(bool), description="whether a face was found (emitted when it looked)")
+    score = Output(Value(float), description="fit score: mean Mahalanobis distance per profile value")
+    ms = Output(Value(float), description="time taken by detection and search, ms")
+
+    def open(self) -> None:
+        p = self.params
+        if p.variant == "file" and p.points is None:
+            raise UserError("ASMInit variant 'file' needs params.points (a .pts, .json or .csv file)")
+        self.markup = load_markup(p.markup)
+        self.model = ASMModel.load(p.model)
+        changes = {k: v for k, v in (("search", p.search), ("profile", p.profile)) if v is not None}
+        if changes:
+            self.model = dataclasses.replace(
+                self.model, settings=dataclasses.replace(self.model.settings, **changes))
+        self.detector = FaceDetector(min_neighbors=p.min_neighbors, min_face=p.min_face,
+                                     confirm_fallbacks=p.confirm_fallbacks)
+        self._file = None if p.points is None else read_landmarks(p.points)
+        if self._file is not None and len(self._file) not in (68, self.markup.size):
+            raise UserError(f"{p.points}: {len(self._file)} points; expected 68 iBUG landmarks or the "
+                            f"{self.markup.size} points of markup '{self.markup.name}'")
+        self.frames = self.faces = 0
+        self.reset()
+
+    def reset(self) -> None:
+        self._looking = True
+        self._last_params: np.ndarray | None = None
+
+    def process(self, timestamp: int, frame: Frame, redetect: bool | None = None) -> dict[str, Any] | None:
+        self.frames += 1
+        if redetect:
+            self._looking = True
+        if not self._looking:
+            return None
+        t0 = time.perf_counter()
+        if self._file is not None and self.frames == 1:
+            landmarks, score = self._file, float("nan")
+        else:
+            found = self._detect_and_fit(frame)
+            if found is None:
+                return {"found": False, "ms": 1000 * (time.perf_counter() - t0)}
+            landmarks, score = found
+        self._looking = False
+        self.faces += 1
+        points = (self.markup.select(landmarks) if len(landmarks) == 68 else landmarks).astype(np.float32)
+        full = landmarks if len(landmarks) == 68 else np.full((68, 2), np.nan)
+        return {"points": points, "landmarks": full.astype(np.float32), "found": True, "score": score,
+                "ms": 1000 * (time.perf_counter() - t0)}
+
+    def _detect_and_fit(self, frame: Frame) -> tuple[np.ndarray, float] | None:
+        detection = self.detector.detect(frame.gray_u8)
+        if detection is None:
+            return None
+        seed = self._last_params if self.params.seed_from_last else None
+        start = start_shape(self.model, detection, seed)
+        if self.params.variant == "box":
+            return start, float("nan")
+        fit = fit_asm(self.model, frame.gray_u8, start)
+        self._last_params = fit.params
+        return fit.points, fit.score
+
+    def close(self) -> None:
+        if self.frames and not self.faces:
+            raise NoFaceError(f"no face was found in any of the {self.frames} frames")
