@@ -1,0 +1,154 @@
+"""Speed and accuracy of ASMInit's face detection and landmark search, printed and written as JSON.
+
+* Detection at 640x360 (ASMInit's video settings) on the frames of
+  ``single_face.mp4`` (a face found by the first cascade) and on the frames of
+  ``no_face.mp4`` scaled to 640x360 (every fallback tried: rotations, second
+  frontal cascade, profile cascade on both sides).
+* Fitting (after detection) on the held-out validation faces with the
+  shipped model, for each search: the default regression search, the
+  classical 1D and 2D profile searches, regression followed by profiles.
+
+All on one core (BLAS limited to one thread); medians and 95th percentiles.
+With ``--accuracy``: every search evaluated on all the held-out faces (as
+``nodeflow asm eval`` does for one), a Markdown table beside the JSON and the
+cumulative error curves of all of them in one PNG.
+
+    python benchmarks/bench_asm.py --json benchmarks/results/asm.json --accuracy --ced docs/asm_ced.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from nodes.asm.dataset import find_faces
+from nodes.asm.detect import FaceDetector
+from nodes.asm.evaluate import THRESHOLD, evaluate_faces, plot_ced, summarise
+from nodes.asm.fit import fit_asm, start_shape
+from nodes.asm.model_file import ASMModel
+from nodes.shared_data import shared_data_dir
+
+SEARCHES = {"regression (default)": {"search": "regression"},
+            "profiles 2D": {"search": "profiles", "profile": "2d"},
+            "profiles 1D (classical)": {"search": "profiles", "profile": "1d"},
+            "regression + profiles 2D": {"search": "regression+profiles", "profile": "2d"}}
+
+
+def _stats(ms: list[float]) -> dict:
+    return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)), "n": len(ms)}
+
+
+def detection_times(detector: FaceDetector, frames: list[np.ndarray]) -> list[float]:
+    times = []
+    for gray in frames:
+        t0 = time.perf_counter()
+        detector.detect(gray)
+        times.append(1000 * (time.perf_counter() - t0))
+    return times
+
+
+def video_frames(path: Path, count: int) -> list[np.ndarray]:
+    cap = cv2.VideoCapture(str(path))
+    frames = []
+    while len(frames) < count:
+        ok, bgr = cap.read()
+        if not ok:
+            break
+        frames.append(cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY))
+    cap.release()
+    return frames
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", type=Path, help="write the figures here")
+    parser.add_argument("--faces", type=int, default=120, help="validation faces to time the fit on")
+    parser.add_argument("--accuracy", action="store_true",
+                        help="also evaluate every search on all held-out faces")
+    parser.add_argument("--ced", type=Path, help="with --accuracy: write the error curves here (PNG)")
+    args = parser.parse_args()
+    data = shared_data_dir()
+    if data is None:
+        raise SystemExit("the shared data (faces68, video) is needed: set NODEFLOW_DATA")
+    model = ASMModel.load()
+    detector = FaceDetector()
+    video_detector = FaceDetector(confirm_fallbacks=True)
+    results: dict = {}
+    with threadpool_limits(1):
+        faces = video_frames(data / "video" / "single_face.mp4", 40)
+        noface = [cv2.resize(g, (640, 360), interpolation=cv2.INTER_AREA)
+                  for g in video_frames(data / "video" / "no_face.mp4", 40)]
+        results["detect_640x360_face"] = _stats(detection_times(video_detector, faces))
+        results["detect_640x360_no_face"] = _stats(detection_times(video_detector, noface))
+        held_out = set(model.meta["validation_faces"])
+        items = []
+        for face in find_faces(data / "faces68" / "train"):
+            if face.name in held_out and len(items) < args.faces:
+                gray, _ = face.load()
+                found = detector.detect(gray)
+                if found is not None:
+                    items.append((gray, start_shape(model, found)))
+        results["fit"] = {}
+        for label, change in SEARCHES.items():
+            variant = dataclasses.replace(model, settings=dataclasses.replace(model.settings, **change))
+            results["fit"][label] = _stats([fit_asm(variant, g, s).ms for g, s in items])
+    print(f"{'':34}{'median ms':>10}{'p95 ms':>10}{'n':>6}")
+    rows = [("detection 640x360, face", results["detect_640x360_face"]),
+            ("detection 640x360, no face", results["detect_640x360_no_face"])]
+    rows += [(f"fit: {k}", v) for k, v in results["fit"].items()]
+    for label, r in rows:
+        print(f"{label:34}{r['median_ms']:>10.1f}{r['p95_ms']:>10.1f}{r['n']:>6}")
+    if args.accuracy:
+        results["accuracy"] = accuracy(model, data, args.ced)
+        table = accuracy_table(results["accuracy"])
+        print(table)
+        if args.json:
+            args.json.with_suffix(".md").write_text(table + "\n")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=1))
+        print(f"wrote {args.json}")
+
+
+def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:
+    """Summaries (as ``nodeflow asm eval``) of every search on the model's held-out faces."""
+    held_out = set(model.meta["validation_faces"])
+    faces = [f for f in find_faces(data / "faces68" / "train") if f.name in held_out]
+    out, curves = {}, {}
+    with threadpool_limits(1):
+        for label, change in SEARCHES.items():
+            variant = dataclasses.replace(model, settings=dataclasses.replace(model.settings, **change))
+            found = evaluate_faces(variant, faces, progress=False)
+            out[label] = summarise(found)
+            curves[label] = [float(r.fit_errors.mean()) for r in found if r.detected]
+    box = "detector box + mean shape (no search)"
+    out[box] = {**out["regression (default)"], "fit": out["regression (default)"]["start"]}
+    curves[box] = [float(r.start_errors.mean()) for r in found if r.detected]
+    if ced is not None:
+        plot_ced(curves, len(faces), ced)
+    return out
+
+
+def accuracy_table(acc: dict) -> str:
+    """Markdown table of :func:`accuracy`'s summaries."""
+    head = (f"| search | mean NME | median NME | p95 NME | AUC@{THRESHOLD} | failure @{THRESHOLD} | "
+            "jaw / brows / nose / eyes / mouth | detected |\n|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for label, summary in acc.items():
+        f = summary["fit"]
+        groups = " / ".join(f"{v:.3f}" for v in f["groups"].values())
+        lines.append(f"| {label} | {f['mean_nme']:.4f} | {f['median_nme']:.4f} | {f['p95_nme']:.4f} | "
+                     f"{f[f'auc@{THRESHOLD}']:.3f} | {f[f'failure_rate@{THRESHOLD}']:.3f} | {groups} | "
+                     f"{summary['detected']} / {summary['faces']} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
