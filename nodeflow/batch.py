@@ -178,6 +178,7 @@ class BatchRunner:
                 streams.update(produced)
                 if g.nodes[unit[0]].cls.is_source:
                     all_ts = sorted(set(all_ts).union(*(s.timestamps for s in produced.values())))
+                    self.profiler.timestamps = len(all_ts)
                 for nid in unit:
                     for e in g.nodes[nid].inputs.values():
                         ref = (e.src, e.src_port)

@@ -1,4 +1,4 @@
-"""The ``nodeflow`` command: run, validate, nodes, graph, schema, and commands added by plugins.
+"""The ``nodeflow`` command: run, batch, ablate, validate, nodes, graph, schema, and plugin commands.
 
 A package adds commands through an entry point in the group
 ``nodeflow.commands``: a function ``register(subparsers)`` that adds its
@@ -18,9 +18,11 @@ import importlib.metadata
 import json
 import sys
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 from nodeflow import __version__
+from nodeflow.ablation_report import write_report
 from nodeflow.cache import Cache, default_cache_dir
 from nodeflow.describe import describe_all, describe_text
 from nodeflow.draw import to_dot, to_mermaid, to_png
@@ -32,10 +34,13 @@ from nodeflow.errors import (
     NodeflowError,
     suggest,
 )
+from nodeflow.executors import Task, exit_code, make_executor, run_tasks, write_summary
 from nodeflow.graph import load_graph
 from nodeflow.registry import REGISTRY
-from nodeflow.runs import expand_over, run_graph, run_many
+from nodeflow.runs import clip_names, expand_over, run_graph, run_many
 from nodeflow.schema import graph_schema
+from nodeflow.spec import load_spec
+from nodeflow.sweep import load_sweep
 
 COMMAND_ENTRY_POINTS = "nodeflow.commands"
 
@@ -62,6 +67,21 @@ def _add_graph_args(p: argparse.ArgumentParser) -> None:
                    help="override a parameter, or swap a node type with NODE.type=TYPE")
 
 
+def _add_executor_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mode", choices=("stream", "batch"), default=None,
+                   help="run mode of every run (default: stream for batch, the sweep's for ablate)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="one after the other here, or on a Dask cluster")
+    p.add_argument("--workers", type=int, default=2, help="local Dask cluster size (default 2)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler instead of a local cluster (tcp://host:8786)")
+    p.add_argument("--cache-dir", type=Path, default=None,
+                   help=f"batch cache folder (default {default_cache_dir()})")
+    p.add_argument("--no-cache", action="store_true", help="batch mode without the cache")
+    p.add_argument("--force", action="store_true", help="re-run clips whose folder holds a finished run")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nodeflow", description=__doc__.split("\n\n")[0])
     parser.add_argument("--version", action="version", version=f"nodeflow {__version__}")
@@ -84,6 +104,26 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, default=1, metavar="N",
                      help="BLAS/OpenMP threads during the run (default 1; 0 = the libraries' default)")
+
+    batch = sub.add_parser("batch", help="run many clips through one graph (local or Dask)",
+                           description="Run one graph per clip, each into OUT/<clip>/ with its manifest.")
+    batch.add_argument("graph", type=Path, help="graph file (YAML)")
+    batch.add_argument("clips", nargs="+", help="clips (files or globs), the value of the clip input")
+    batch.add_argument("--clip-input", default=None, metavar="NAME",
+                       help="graph input that takes the clip (default: the graph's only required input)")
+    batch.add_argument("-i", "--input", action="append", default=[], metavar="NAME=VALUE",
+                       help="value of another graph input (repeatable)")
+    batch.add_argument("-s", "--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                       help="override a parameter, or swap a node type with NODE.type=TYPE")
+    batch.add_argument("-o", "--out", type=Path, help="output folder (default runs/<graph name>)")
+    _add_executor_args(batch)
+
+    ablate = sub.add_parser("ablate", help="run a sweep of variants over clips and report",
+                            description="Run every variant of a sweep file on every clip; write tables "
+                                        "and plots.")
+    ablate.add_argument("sweep", type=Path, help="sweep file (YAML)")
+    ablate.add_argument("-o", "--out", type=Path, help="output folder (default runs/ablate/<sweep name>)")
+    _add_executor_args(ablate)
 
     val = sub.add_parser("validate", help="check a graph and list every problem")
     _add_graph_args(val)
@@ -156,6 +196,76 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return outcome.exit_code
 
 
+def _clip_input(graph_path: Path, given: str | None, inputs: dict[str, str]) -> str:
+    spec_inputs = load_spec(graph_path, inputs, require_inputs=False).inputs
+    if given is not None:
+        if given not in spec_inputs:
+            hint = suggest(given, spec_inputs)
+            raise UsageError(f"{graph_path} has no input '{given}'" + (f" ({hint})" if hint else ""))
+        return given
+    required = [name for name, i in spec_inputs.items() if i.required and name not in inputs]
+    if len(required) != 1:
+        raise UsageError(f"{graph_path}: say which input takes the clip with --clip-input "
+                         f"(required inputs: {', '.join(required) or 'none'})")
+    return required[0]
+
+
+def _run_tasks(tasks: list[Task], args: argparse.Namespace, out_root: Path, desc: str) -> list[dict]:
+    executor = make_executor(args.executor, args.workers, args.scheduler)
+    try:
+        results = run_tasks(tasks, executor, args.force, False if args.no_progress else None, desc)
+    finally:
+        executor.close()
+    write_summary(results, out_root / "batch.json", executor.name)
+    return results
+
+
+def _print_results(results: list[dict]) -> None:
+    for r in results:
+        label = " / ".join(str(r[k]) for k in ("variant", "clip") if r.get(k) is not None)
+        error = f"\n           {r['error']}" if r.get("error") else ""
+        print(f"{r['status']:>9}  {label}  -> {r['out_dir']}{error}")
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    inputs = _pairs(args.input, "-i")
+    name = _clip_input(args.graph, args.clip_input, inputs)
+    values: list[str] = []
+    for clip in args.clips:
+        _, found = expand_over(f"{name}={clip}") if clip else (name, [])
+        values.extend(found)
+    out_root = args.out or Path("runs") / args.graph.stem
+    mode = args.mode or "stream"
+    cache_dir = None if args.no_cache else str(args.cache_dir or default_cache_dir())
+    tasks = [Task(str(args.graph), inputs | {name: value}, tuple(args.set), str(out_root / clip_name), mode,
+                  cache_dir, False, {"clip": clip_name})
+             for clip_name, value in zip(clip_names(values), values, strict=True)]
+    results = _run_tasks(tasks, args, out_root, "clips")
+    _print_results(results)
+    ok = sum(r["status"] in ("ok", "done") for r in results)
+    done = sum(r["status"] == "done" for r in results)
+    print(f"{ok} of {len(results)} clips succeeded ({done} already done); "
+          f"summary in {out_root / 'batch.json'}")
+    return exit_code(results)
+
+
+def _cmd_ablate(args: argparse.Namespace) -> int:
+    sweep = load_sweep(args.sweep)
+    if args.mode:
+        sweep = replace(sweep, spec=sweep.spec.model_copy(update={"mode": args.mode}))
+    out_root = args.out or Path("runs") / "ablate" / sweep.spec.sweep
+    cache_dir = None if args.no_cache else (args.cache_dir or default_cache_dir())
+    for name, why in sweep.skipped.items():
+        print(f"clip '{name}' skipped: {why}")
+    results = _run_tasks(sweep.tasks(out_root, cache_dir), args, out_root, sweep.spec.sweep)
+    _print_results([r for r in results if r["status"] not in ("ok", "done")])
+    for path in write_report(out_root, sweep, results):
+        print(f"wrote {path}")
+    ok = sum(r["status"] in ("ok", "done") for r in results)
+    print(f"{ok} of {len(results)} runs succeeded")
+    return exit_code(results)
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set)
     print(f"{args.graph}: ok ({len(graph.nodes)} nodes, {len(graph.edges)} edges, "
@@ -196,8 +306,8 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "nodes": _cmd_nodes,
-            "graph": _cmd_graph, "schema": _cmd_schema}
+COMMANDS = {"run": _cmd_run, "batch": _cmd_batch, "ablate": _cmd_ablate, "validate": _cmd_validate,
+            "nodes": _cmd_nodes, "graph": _cmd_graph, "schema": _cmd_schema}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -60,6 +60,7 @@ class Profiler:
         self.mode = mode
         self.nodes: dict[str, NodeStats] = {}
         self.frame_samples = array("q")
+        self.timestamps: int | None = None
         self.started_ns = time.perf_counter_ns()
         self.ended_ns: int | None = None
 
@@ -83,7 +84,7 @@ class Profiler:
         return {
             "mode": self.mode,
             "wall_s": run_ns / 1e9,
-            "timestamps": int(frames.size) if frames.size else None,
+            "timestamps": int(frames.size) if frames.size else self.timestamps,
             "per_timestamp_ms": per_frame,
             "nodes": {nid: s.summary(run_ns) for nid, s in self.nodes.items()},
         }

@@ -148,7 +148,8 @@ def expand_over(text: str) -> tuple[str, list[str]]:
     return name.strip(), items
 
 
-def _clip_names(values: list[str]) -> list[str]:
+def clip_names(values: list[str]) -> list[str]:
+    """Folder names for clips: their file stems, made unique with -2, -3, ..."""
     names: list[str] = []
     for value in values:
         base = Path(str(value)).stem or "clip"
@@ -183,7 +184,7 @@ def run_many(path: str | Path, over_name: str, values: list[Any], out_root: str 
     """
     out_root = Path(out_root)
     results: list[ClipOutcome] = []
-    for name, value in zip(_clip_names([str(v) for v in values]), values, strict=True):
+    for name, value in zip(clip_names([str(v) for v in values]), values, strict=True):
         out_dir = out_root / name
         clip_inputs = dict(inputs or {}) | {over_name: value}
         try:

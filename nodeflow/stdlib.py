@@ -7,6 +7,7 @@ framework benchmark possible, and are useful glue in real graphs.
 from __future__ import annotations
 
 import csv
+import json
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -209,3 +210,39 @@ class NpzWriter(Node):
         if getattr(self, "_values", None):
             np.savez(self.run.output_path(self.params.path),
                      timestamps=np.asarray(self._timestamps), x=np.stack(self._values))
+
+
+class JsonSummary(Node):
+    """Summarise a stream of arrays into a JSON file at the end of the run.
+
+    Writes ``frames``, ``mean``, ``min``, ``max`` of all values, the per-frame
+    mean (``per_frame``) and a histogram of the absolute values
+    (``histogram: {edges, counts}``): what ``nodeflow ablate`` tables and plots.
+    """
+
+    cacheable = False
+
+    class Params(_Params):
+        path: str = Field("summary.json", description="output file, relative to the run folder")
+        bins: int = Field(50, ge=1, description="histogram bins")
+
+    x = Input(ANY_F64)
+
+    def open(self) -> None:
+        self._means: list[float] = []
+        self._values: list[np.ndarray] = []
+
+    def process(self, timestamp: int, x: np.ndarray) -> None:
+        flat = np.ravel(np.asarray(x, np.float64))
+        self._means.append(float(flat.mean()) if flat.size else float("nan"))
+        self._values.append(flat)
+
+    def close(self) -> None:
+        if not getattr(self, "_values", None):
+            return
+        values = np.concatenate(self._values)
+        counts, edges = np.histogram(np.abs(values), bins=self.params.bins)
+        doc = {"frames": len(self._means), "mean": float(values.mean()), "min": float(values.min()),
+               "max": float(values.max()), "per_frame": self._means,
+               "histogram": {"edges": edges.tolist(), "counts": counts.tolist()}}
+        self.run.output_path(self.params.path).write_text(json.dumps(doc, indent=1))

@@ -1,0 +1,195 @@
+"""Many runs of graphs, one per clip or per sweep cell, on a local loop or a Dask cluster.
+
+A :class:`Task` names a graph, its inputs and overrides, and the folder it
+runs into; :func:`run_task` runs one (importable, so Dask workers — separate
+processes — can run it) and returns a plain dict that never raises: a clip
+that fails is reported with its error and the others go on. A task whose
+folder already holds a successful run of the same graph, inputs and
+overrides is skipped (``status: "done"``) unless forced.
+
+Executors: ``local`` (one after the other in this process) and ``dask``
+(``dask.distributed``: a :class:`~distributed.LocalCluster` of worker
+processes, one thread each, or the scheduler at ``address``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from nodeflow.cache import Cache
+from nodeflow.errors import EXIT_INVALID, EXIT_OK, EXIT_PARTIAL, EXIT_RUNTIME, GraphInvalid, NodeflowError
+
+TASK_FILE = "task.json"
+TRIM_BYTES = 128 * 2**20
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run: ``graph`` with ``inputs`` and ``overrides`` into ``out_dir``.
+
+    ``labels`` (clip, variant) travel with the result for reports.
+    """
+
+    graph: str
+    inputs: dict[str, Any]
+    overrides: tuple[str, ...]
+    out_dir: str
+    mode: str = "stream"
+    cache_dir: str | None = None
+    profile: bool = True
+    labels: dict[str, str] = field(default_factory=dict)
+
+    def identity(self) -> dict[str, Any]:
+        """What makes a finished run of this task reusable."""
+        return {"graph": str(Path(self.graph).resolve()),
+                "inputs": {k: str(v) for k, v in self.inputs.items()},
+                "overrides": list(self.overrides), "mode": self.mode}
+
+
+def is_done(task: Task) -> bool:
+    """Whether ``task.out_dir`` holds a successful run of this same task."""
+    folder = Path(task.out_dir)
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+        recorded = json.loads((folder / TASK_FILE).read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return manifest.get("status") == "ok" and recorded == task.identity()
+
+
+def run_task(task: Task, force: bool = False) -> dict[str, Any]:
+    """Run one task; returns ``{labels, out_dir, status, exit_code, error, seconds, frames, host}``."""
+    import socket
+
+    from nodeflow.graph import load_graph
+    from nodeflow.runs import run_graph
+
+    t0 = time.perf_counter()
+    result: dict[str, Any] = {**task.labels, "out_dir": task.out_dir, "host": socket.gethostname()}
+    if not force and is_done(task):
+        return {**result, "status": "done", "exit_code": 0, "error": None, "seconds": 0.0}
+    folder = Path(task.out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / TASK_FILE).unlink(missing_ok=True)
+    try:
+        graph = load_graph(task.graph, task.inputs, list(task.overrides), folder)
+        cache = Cache(task.cache_dir) if task.mode == "batch" and task.cache_dir else None
+        outcome = run_graph(graph, folder, task.mode, cache, progress=False, profile_json=task.profile)
+        result.update(status=outcome.status, exit_code=outcome.exit_code, error=outcome.error,
+                      frames=outcome.timestamps)
+        if outcome.batch is not None:
+            result["cached"] = sorted(n for n, s in outcome.batch.status.items() if s == "cached")
+    except GraphInvalid as exc:
+        result.update(status="invalid", exit_code=EXIT_INVALID, error=str(exc))
+    except NodeflowError as exc:
+        result.update(status="failed", exit_code=exc.exit_code, error=str(exc))
+    except Exception as exc:
+        result.update(status="failed", exit_code=EXIT_RUNTIME, error=f"{type(exc).__name__}: {exc}")
+    if result["status"] == "ok":
+        (folder / TASK_FILE).write_text(json.dumps(task.identity(), indent=1))
+    result["seconds"] = round(time.perf_counter() - t0, 3)
+    return result
+
+
+class LocalExecutor:
+    """Runs the tasks one after the other in this process."""
+
+    name = "local"
+
+    def map(self, tasks: list[Task], force: bool) -> Iterator[dict[str, Any]]:
+        for task in tasks:
+            yield run_task(task, force)
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class DaskExecutor:
+    """Runs the tasks on a ``dask.distributed`` cluster (a local one of ``workers`` processes by default)."""
+
+    name = "dask"
+
+    def __init__(self, workers: int = 2, address: str | None = None):
+        try:
+            import dask
+            from distributed import Client, LocalCluster
+        except ImportError as exc:
+            raise NodeflowError("the dask executor needs dask.distributed (pip install distributed)") from exc
+        self._cluster = None
+        if address is None:
+            # Dask starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB: glibc then returns every
+            # large temporary (a frame, a warp map) to the OS and maps it again, which made the
+            # capture 1.8x slower per clip here; 128 MiB keeps them.
+            with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": TRIM_BYTES}):
+                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None)
+            self.client = Client(self._cluster)
+        else:
+            try:
+                self.client = Client(address, timeout=10)
+            except OSError as exc:
+                raise NodeflowError(f"cannot reach the Dask scheduler at {address}: {exc}") from exc
+
+    def map(self, tasks: list[Task], force: bool) -> Iterator[dict[str, Any]]:
+        from distributed import as_completed
+
+        futures = {self.client.submit(run_task, t, force, pure=False): t for t in tasks}
+        for future in as_completed(futures):
+            task = futures[future]
+            try:
+                yield future.result()
+            except Exception as exc:
+                yield {**task.labels, "out_dir": task.out_dir, "status": "failed",
+                       "exit_code": EXIT_RUNTIME, "error": f"worker failed: {type(exc).__name__}: {exc}",
+                       "seconds": None}
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(name: str, workers: int = 2, address: str | None = None) -> LocalExecutor | DaskExecutor:
+    if name == "local":
+        return LocalExecutor()
+    if name == "dask":
+        return DaskExecutor(workers, address)
+    raise NodeflowError(f"unknown executor '{name}' (local or dask)")
+
+
+def run_tasks(tasks: list[Task], executor: LocalExecutor | DaskExecutor, force: bool = False,
+              progress: bool | None = None, desc: str = "runs") -> list[dict[str, Any]]:
+    """Every task through ``executor`` with a progress bar; results in task order."""
+    order = {t.out_dir: i for i, t in enumerate(tasks)}
+    results: list[dict[str, Any]] = []
+    disable = None if progress is None else not progress
+    with tqdm(total=len(tasks), desc=desc, unit="run", disable=disable) as bar:
+        for result in executor.map(tasks, force):
+            results.append(result)
+            bar.set_postfix_str(f"{result.get('status')}: {Path(result['out_dir']).name}")
+            bar.update()
+    return sorted(results, key=lambda r: order[r["out_dir"]])
+
+
+def exit_code(results: list[dict[str, Any]]) -> int:
+    """0 when every run succeeded (or was done), 3 when some failed, else the failures' shared code."""
+    failed = [r for r in results if r["status"] not in ("ok", "done")]
+    if not failed:
+        return EXIT_OK
+    if len(failed) < len(results) or len({r["exit_code"] for r in failed}) > 1:
+        return EXIT_PARTIAL
+    return failed[0]["exit_code"]
+
+
+def write_summary(results: list[dict[str, Any]], path: Path, executor: str) -> None:
+    """``batch.json``: every run's labels, folder, status and error."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"executor": executor, "runs": results}, indent=1, default=str))
+

@@ -1,0 +1,100 @@
+"""Many-clip runs: local and Dask executors agree, failures are reported, finished clips are skipped."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+
+import pytest
+
+from nodeflow.cli import main
+from nodeflow.executors import LocalExecutor, Task, exit_code, run_task, run_tasks
+
+GRAPH = """
+    name: tiny
+    inputs:
+      count: {required: true}
+      gain: {default: 2.0}
+    nodes:
+      src: {type: Counter, params: {count: "${count}"}}
+      a: {type: Affine, params: {gain: "${gain}"}, inputs: {x: src.value}}
+      out: {type: JsonSummary, inputs: {x: a.y}}
+"""
+
+
+@pytest.fixture
+def graph(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(textwrap.dedent(GRAPH))
+    return path
+
+
+def _tasks(graph, root, counts):
+    return [Task(str(graph), {"count": c}, (), str(root / f"clip{c}"), labels={"clip": str(c)})
+            for c in counts]
+
+
+def _summaries(root, counts):
+    return [json.loads((root / f"clip{c}" / "summary.json").read_text()) for c in counts]
+
+
+def test_local_executor_runs_each_clip_into_its_folder(graph, tmp_path):
+    results = run_tasks(_tasks(graph, tmp_path, [3, 5]), LocalExecutor(), progress=False)
+    assert [r["status"] for r in results] == ["ok", "ok"]
+    assert [s["mean"] for s in _summaries(tmp_path, [3, 5])] == [2.0, 4.0]
+    assert json.loads((tmp_path / "clip3" / "manifest.json").read_text())["status"] == "ok"
+    assert exit_code(results) == 0
+
+
+def test_a_failing_clip_is_reported_and_the_others_finish(graph, tmp_path):
+    results = run_tasks(_tasks(graph, tmp_path, [3, -1, 4]), LocalExecutor(), progress=False)
+    assert [r["status"] for r in results] == ["ok", "invalid", "ok"]
+    assert "greater than or equal to 0" in results[1]["error"]
+    assert exit_code(results) == 3
+    assert (tmp_path / "clip4" / "summary.json").is_file()
+
+
+def test_a_finished_clip_is_skipped_unless_forced(graph, tmp_path):
+    task = _tasks(graph, tmp_path, [3])[0]
+    assert run_task(task)["status"] == "ok"
+    assert run_task(task)["status"] == "done"
+    assert run_task(task, force=True)["status"] == "ok"
+    changed = Task(task.graph, {"count": 4}, (), task.out_dir, labels=task.labels)
+    assert run_task(changed)["status"] == "ok", "other inputs into the same folder are not 'done'"
+
+
+def test_dask_local_cluster_gives_the_same_results_as_the_local_executor(graph, tmp_path):
+    from nodeflow.executors import DaskExecutor
+
+    counts = [2, 3, 4, 5]
+    local = run_tasks(_tasks(graph, tmp_path / "local", counts), LocalExecutor(), progress=False)
+    executor = DaskExecutor(workers=2)
+    try:
+        dask = run_tasks(_tasks(graph, tmp_path / "dask", counts), executor, progress=False)
+    finally:
+        executor.close()
+    assert [r["status"] for r in dask] == [r["status"] for r in local] == ["ok"] * 4
+    assert _summaries(tmp_path / "dask", counts) == _summaries(tmp_path / "local", counts)
+
+
+def test_batch_command_local_and_dask_with_a_failing_clip(graph, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["batch", str(graph), "3", "-1", "4", "-o", str(out), "--no-progress"]) == 3
+    text = capsys.readouterr().out
+    assert "invalid" in text and "2 of 3 clips succeeded" in text
+    summary = json.loads((out / "batch.json").read_text())
+    assert [r["status"] for r in summary["runs"]] == ["ok", "invalid", "ok"]
+    assert main(["batch", str(graph), "3", "4", "6", "-o", str(out), "--executor", "dask", "--workers", "2",
+                 "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "3 of 3 clips succeeded (2 already done)" in text
+    assert json.loads((out / "6" / "summary.json").read_text())["frames"] == 6
+
+
+def test_batch_command_needs_to_know_the_clip_input(tmp_path, capsys):
+    path = tmp_path / "two.yaml"
+    path.write_text(textwrap.dedent(GRAPH).replace("gain: {default: 2.0}", "gain: {required: true}"))
+    assert main(["batch", str(path), "3", "-o", str(tmp_path / "o")]) == 2
+    assert "--clip-input" in capsys.readouterr().err
+    assert main(["batch", str(path), "3", "--clip-input", "cuont", "-o", str(tmp_path / "o")]) == 2
+    assert "did you mean 'count'" in capsys.readouterr().err
