@@ -61,6 +61,15 @@ class ErrorHistogram:
     def summary(self) -> dict[str, float]:
         return {"median": self.percentile(50), "p95": self.percentile(95), "max": self.max}
 
+    def coarse(self, step_px: float = 0.01, top_px: float = 10.0) -> dict[str, list]:
+        """The histogram re-binned to ``step_px`` up to ``top_px`` (the last bin holds the rest)."""
+        edges = np.arange(0.0, top_px + step_px / 2, step_px)
+        idx = np.minimum(np.round(edges / self.bin).astype(np.int64), len(self.counts))
+        cum = np.concatenate([[0], np.cumsum(self.counts)])[idx]
+        counts = np.diff(cum)
+        counts[-1] += self.n - cum[-1]
+        return {"edges": edges.round(6).tolist(), "counts": counts.tolist()}
+
 
 def last_vs_frame10(per_frame_median: np.ndarray) -> float:
     """Median vertex error at the last frame / at frame 10 (the issue's drift figure)."""
@@ -149,6 +158,7 @@ class Metrics(Node):
             feat = self._feat.summary()
             out.update({
                 "vertex_error_px": self._all.summary(),
+                "vertex_error_histogram": self._all.coarse(),
                 "far_vertex_error_px": self._far.summary(),
                 "far_vertices": int(self._far_mask.sum()),
                 "feature_error_px": feat,

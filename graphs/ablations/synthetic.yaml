@@ -1,5 +1,5 @@
 # One synthetic clip through a capture core chosen by -i core=..., with metrics:
-# the base of the ablations (benchmarks/bench_capture.py runs them all).
+# the base of the ablations (nodeflow ablate capture_sweep.yaml runs them all).
 #   nodeflow run graphs/ablations/synthetic.yaml -i core=core_lk_laplacian.yaml -o OUT
 name: ablation
 description: SyntheticFace -> a capture core variant -> metrics against the ground truth
