@@ -122,6 +122,18 @@ def write_csv(path: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> None:
                         *(_fmt(r["node_ms"].get(n)) for n in nodes), r["error"] or ""])
 
 
+def _save(fig: Any, ax: Any, path: Path) -> Path:
+    """Grid, legend beside the axes, tight layout; written to ``path`` and closed."""
+    import matplotlib.pyplot as plt
+
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def plots(out: Path, sweep: Sweep, rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> list[Path]:
     """The three PNGs; a plot whose data the runs do not have is not drawn."""
     import matplotlib
@@ -150,12 +162,7 @@ def plots(out: Path, sweep: Sweep, rows: list[dict[str, Any]], summary: list[dic
         ax.set_xscale("log")
         ax.set(xlim=(None, top or None), ylim=(0, 1), xlabel=sweep.spec.report.histogram,
                ylabel="share of values", title=f"{sweep.spec.sweep}: cumulative error")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1))
-        fig.tight_layout()
-        written.append(out / "error_curves.png")
-        fig.savefig(written[-1])
-        plt.close(fig)
+        written.append(_save(fig, ax, out / "error_curves.png"))
     if any(r.get("over_time") for r in good):
         fig, ax = plt.subplots(figsize=(10, 4.8), dpi=110)
         for s in summary:
@@ -168,12 +175,7 @@ def plots(out: Path, sweep: Sweep, rows: list[dict[str, Any]], summary: list[dic
         ax.set(xlabel="frame", ylabel=sweep.spec.report.over_time,
                title=f"{sweep.spec.sweep}: error over time")
         ax.set_yscale("log")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1))
-        fig.tight_layout()
-        written.append(out / "error_over_time.png")
-        fig.savefig(written[-1])
-        plt.close(fig)
+        written.append(_save(fig, ax, out / "error_over_time.png"))
     nodes = sorted({n for s in summary for n in s["node_ms"]})
     if nodes:
         fig, ax = plt.subplots(figsize=(7, 0.35 * len(summary) + 1.5), dpi=110)

@@ -75,10 +75,14 @@ def _add_executor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=2, help="local Dask cluster size (default 2)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler instead of a local cluster (tcp://host:8786)")
+    _add_cache_args(p)
+    p.add_argument("--force", action="store_true", help="re-run clips whose folder holds a finished run")
+
+
+def _add_cache_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache-dir", type=Path, default=None,
                    help=f"batch cache folder (default {default_cache_dir()})")
     p.add_argument("--no-cache", action="store_true", help="batch mode without the cache")
-    p.add_argument("--force", action="store_true", help="re-run clips whose folder holds a finished run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -97,24 +101,17 @@ def _parser() -> argparse.ArgumentParser:
                      help="run once per value of input NAME (many clips), each in OUT/<clip>/")
     run.add_argument("--profile", action="store_true",
                      help="print per-node timings and write profile.json")
-    run.add_argument("--cache-dir", type=Path, default=None,
-                     help=f"batch cache folder (default {default_cache_dir()})")
-    run.add_argument("--no-cache", action="store_true", help="batch mode without the cache")
+    _add_cache_args(run)
     run.add_argument("--strict", action="store_true", help="type-check every packet")
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--threads", type=int, default=1, metavar="N",
                      help="BLAS/OpenMP threads during the run (default 1; 0 = the libraries' default)")
 
     batch = sub.add_parser("batch", help="run many clips through one graph (local or Dask)",
                            description="Run one graph per clip, each into OUT/<clip>/ with its manifest.")
-    batch.add_argument("graph", type=Path, help="graph file (YAML)")
+    _add_graph_args(batch)
     batch.add_argument("clips", nargs="+", help="clips (files or globs), the value of the clip input")
     batch.add_argument("--clip-input", default=None, metavar="NAME",
                        help="graph input that takes the clip (default: the graph's only required input)")
-    batch.add_argument("-i", "--input", action="append", default=[], metavar="NAME=VALUE",
-                       help="value of another graph input (repeatable)")
-    batch.add_argument("-s", "--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
-                       help="override a parameter, or swap a node type with NODE.type=TYPE")
     batch.add_argument("-o", "--out", type=Path, help="output folder (default runs/<graph name>)")
     _add_executor_args(batch)
 
