@@ -53,8 +53,9 @@ def collect(sweep: Sweep, results: list[dict[str, Any]]) -> list[dict[str, Any]]
             try:
                 profile = json.loads((folder / "profile.json").read_text())
                 frames = max(int(profile["timestamps"]), 1)
-                row["node_ms"] = {n: s["total_ms"] / frames for n, s in profile["nodes"].items()
-                                  if not s.get("cached") and not _is_source(s.get("type", ""))}
+                kept = {n: s for n, s in profile["nodes"].items() if not _is_source(s.get("type", ""))}
+                row["node_ms"] = {n: s["total_ms"] / frames for n, s in kept.items() if not s.get("cached")}
+                row["cached_nodes"] = sum(bool(s.get("cached")) for s in kept.values())
             except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError):
                 pass
         rows.append(row)
@@ -81,8 +82,9 @@ def per_variant(sweep: Sweep, rows: list[dict[str, Any]]) -> list[dict[str, Any]
                    for label in sweep.spec.report.columns}
         nodes = sorted({n for r in good for n in r["node_ms"]})
         node_ms = {n: _median([r["node_ms"].get(n) for r in good]) for n in nodes}
+        cached = max([r.get("cached_nodes", 0) for r in good], default=0)
         out.append({"variant": variant, "clips": len(mine), "ok": len(good), "values": columns,
-                    "node_ms": node_ms,
+                    "node_ms": node_ms, "cached_nodes": cached,
                     "ms_per_frame": float(np.nansum(list(node_ms.values()))) if node_ms else float("nan")})
     return out
 
@@ -95,14 +97,14 @@ def _fmt(v: Any) -> str:
 
 def markdown(sweep: Sweep, rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> str:
     labels = list(sweep.spec.report.columns)
-    head = "| variant | " + " | ".join(labels) + " | ms / frame | clips ok |"
+    head = "| variant | " + " | ".join(labels) + " | ms / frame | nodes from cache | clips ok |"
     lines = [f"# {sweep.spec.sweep}", "",
-             f"Medians over the clips; base graph `{sweep.spec.graph}`; ms / frame: the nodes that ran, "
-             "sources excluded (blank: all came from the cache).", "",
-             head, "|" + "---|" * (len(labels) + 3)]
+             f"Medians over the clips; base graph `{sweep.spec.graph}`; ms / frame: the nodes that ran "
+             "(sources left out; nodes taken from the batch cache count nothing).", "",
+             head, "|" + "---|" * (len(labels) + 4)]
     for s in summary:
         lines.append(f"| {s['variant']} | " + " | ".join(_fmt(s["values"][k]) for k in labels)
-                     + f" | {_fmt(s['ms_per_frame'])} | {s['ok']} / {s['clips']} |")
+                     + f" | {_fmt(s['ms_per_frame'])} | {s['cached_nodes']} | {s['ok']} / {s['clips']} |")
     failed = [r for r in rows if r["status"] not in ("ok", "done")]
     if failed or sweep.skipped:
         lines += ["", "Not in the table:"]

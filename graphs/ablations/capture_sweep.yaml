@@ -27,6 +27,8 @@ variants:
   "LM smoothness: eq. 4 as written, λ = 10": {set: [capture/lm.smoothness=eq4, capture/lm.lam=10]}
   "LM": {grid: {capture/lm.lam: [0, 0.1, 1, 10, 30]}}
   "LM reference: previous frame (the paper)": {set: [capture/lm.reference=previous]}
+  "LM reference: previous + first": {set: [capture/lm.reference=both]}
+  "LM start": {grid: {capture/lm.initial_guess: [zero, previous_velocity]}}
   "PF": {grid: {capture/pf.particles: [25, 400]}}
   "mesh": {grid: {capture/mesh.vertices: [150, 600]}}
 report:
