@@ -44,3 +44,35 @@ def test_clip_without_a_face_ends_with_a_message_and_exit_code_4(shared_data, tm
     err = capsys.readouterr().err
     assert "no face was found" in err and "Traceback" not in err
     assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
+
+
+def test_tracking_resumes_when_the_face_comes_back(shared_data, tmp_path):
+    import cv2
+
+    def frames(clip, start, count):
+        cap = cv2.VideoCapture(str(shared_data / "video" / clip))
+        cap.set(cv2.CAP_PROP_POS_FRAMES, start)
+        out = []
+        for _ in range(count):
+            ok, bgr = cap.read()
+            assert ok
+            out.append(cv2.resize(bgr, (640, 360), interpolation=cv2.INTER_AREA))
+        cap.release()
+        return out
+
+    sequence = (frames("single_face.mp4", 0, 25) + frames("no_face.mp4", 0, 12)
+                + frames("single_face.mp4", 25, 30))
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i, bgr in enumerate(sequence):
+        cv2.imwrite(str(folder / f"{i:04d}.png"), bgr)
+    out = tmp_path / "out"
+    code = main(["run", str(GRAPHS / "capture2d.yaml"), "-i", f"video={folder}/*.png", "-o", str(out),
+                 "--no-progress"])
+    assert code == 0
+    valid = np.load(out / "capture.npz")["valid"]
+    assert valid[:25].all()
+    assert not valid[28:37].any(), "no mesh while the face is away"
+    back = np.flatnonzero(valid[37:])
+    assert len(back) and back[0] <= 3, "tracking resumes within 3 frames of the face's return"
+    assert valid[37 + back[0]:].mean() > 0.9
