@@ -1,0 +1,1 @@
+"""Retargeting the captured expression onto other faces (SPEC §4–5): RBF correspondence first."""
