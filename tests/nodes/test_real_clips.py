@@ -76,3 +76,16 @@ def test_tracking_resumes_when_the_face_comes_back(shared_data, tmp_path):
     back = np.flatnonzero(valid[37:])
     assert len(back) and back[0] <= 3, "tracking resumes within 3 frames of the face's return"
     assert valid[37 + back[0]:].mean() > 0.9
+
+
+def test_a_clip_without_a_face_in_a_batch_is_reported_not_fatal(shared_data, tmp_path, capsys):
+    video = shared_data / "video"
+    out = tmp_path / "batch"
+    code = main(["batch", str(GRAPHS / "capture2d.yaml"), str(video / "no_face.mp4"),
+                 str(video / "carphone_pristine.mp4"), "-o", str(out), "--no-progress"])
+    assert code == 3
+    runs = {r["clip"]: r for r in json.loads((out / "batch.json").read_text())["runs"]}
+    assert runs["no_face"]["status"] == "failed" and runs["no_face"]["exit_code"] == 4
+    assert "no face was found" in runs["no_face"]["error"]
+    assert runs["carphone_pristine"]["status"] == "ok"
+    assert np.load(out / "carphone_pristine" / "capture.npz")["valid"].all()
