@@ -28,18 +28,22 @@ YAML::
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+import nodes.asm as asm_package
+from nodeflow.cache import file_token
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output, Value
 from nodes.asm.detect import FaceDetector
 from nodes.asm.fit import fit_asm, start_shape
-from nodes.asm.model_file import ASMModel
+from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
 from nodes.landmarks_io import read_landmarks
 from nodes.markup import load_markup
 from nodes.types import FRAME, POINTS, Frame
@@ -97,6 +101,12 @@ class ASMInit(Node):
                             f"{self.markup.size} points of markup '{self.markup.name}'")
         self.frames = self.faces = 0
         self.reset()
+
+    def cache_token(self) -> str:
+        """The model file and first-frame points file, and the ASM's own modules (search code)."""
+        model = Path(self.params.model) if self.params.model else DEFAULT_MODEL
+        modules = sorted(Path(asm_package.__file__).parent.glob("*.py"))
+        return json.dumps([file_token(p) for p in (model, self.params.points, *modules) if p])
 
     def reset(self) -> None:
         self._looking = True

@@ -69,3 +69,18 @@ def test_a_face_less_clip_reports_no_face_and_ends_with_no_face_error():
         assert out["found"] is False and "points" not in out
     with pytest.raises(NoFaceError, match="no face was found in any of the 3 frames"):
         node.close()
+
+
+def test_the_batch_cache_key_follows_the_model_file(tmp_path):
+    import os
+    import shutil
+
+    from nodes.asm.model_file import DEFAULT_MODEL
+
+    copy = tmp_path / "model.npz"
+    shutil.copy(DEFAULT_MODEL, copy)
+    node = ASMInit("init", ASMInit.Params(model=str(copy)))
+    before = node.cache_token()
+    os.utime(copy, ns=(1, 1))
+    assert node.cache_token() != before
+    assert str(copy) in before and "fit.py" in before
