@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import time
 from pathlib import Path
 
 import cv2
 import numpy as np
+from results_io import write_results
 from threadpoolctl import threadpool_limits
 
 from nodes.asm.dataset import find_faces
@@ -111,10 +111,7 @@ def main() -> None:
         print(table)
         if args.json:
             args.json.with_suffix(".md").write_text(table + "\n")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
-        print(f"wrote {args.json}")
+    write_results(args.json, results)
 
 
 def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:

@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from results_io import write_results
+
 from nodeflow.executors import DaskExecutor, LocalExecutor, Task, run_tasks
 
 GRAPH = Path(__file__).resolve().parents[1] / "graphs" / "ablations" / "synthetic.yaml"
@@ -71,10 +73,7 @@ def main() -> None:
         print(f"  {label:24}{d['seconds']:6.1f} s  {d['clips_per_s']:.2f} clips/s"
               f"  same outputs as local: {d['same_outputs_as_local']}")
     print(f"  2 workers / 1 worker: {speedup:.2f}x throughput")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=1))
-        print(f"wrote {args.json}")
+    write_results(args.json, out)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,6 @@ metrics, capture.npz / .csv / overlay.mp4 writers) of 100 and N frames on
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import subprocess
 import sys
@@ -26,6 +25,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from results_io import write_results
 
 from nodeflow.graph import load_graph
 from nodeflow.runs import run_graph
@@ -111,10 +111,7 @@ def main() -> None:
         results["peak_rss_kib"] = rss
         print(f"peak RSS: 100 frames {rss[100] / 1024:.1f} MiB, {args.memory} frames "
               f"{rss[args.memory] / 1024:.1f} MiB ({rss[args.memory] / rss[100]:.3f}x)")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=2))
-        print(f"wrote {args.json}")
+    write_results(args.json, results)
 
 
 if __name__ == "__main__":

@@ -11,13 +11,14 @@ streaming runs of different lengths, each in a fresh process.
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from results_io import write_results
 
 from nodeflow import REGISTRY
 from nodeflow.batch import BatchRunner
@@ -124,10 +125,7 @@ def main() -> None:
           f"1,000 frames {rss[1_000] / 1024:.1f} MiB ({results['rss_ratio_1000_vs_100']:.3f}x), "
           f"10,000 frames {rss[10_000] / 1024:.1f} MiB ({results['rss_ratio_10000_vs_100']:.3f}x)"
           " (target within 1.10x)")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=2))
-        print(f"wrote {args.json}")
+    write_results(args.json, results)
 
 
 if __name__ == "__main__":

@@ -15,13 +15,13 @@ repeated runs.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from functools import partial
 from pathlib import Path
 
 import cv2
 import numpy as np
+from results_io import write_results
 from scipy.spatial import Delaunay
 from threadpoolctl import threadpool_limits
 
@@ -60,10 +60,7 @@ def main() -> None:
                                    "triangles": len(triangles)}
     for name, r in results.items():
         print(f"{name:24} median {r['median_ms']:7.2f} ms   p95 {r['p95_ms']:7.2f} ms")
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
-        print(f"wrote {args.json}")
+    write_results(args.json, results)
 
 
 if __name__ == "__main__":
