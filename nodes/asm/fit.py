@@ -99,8 +99,8 @@ def _profile_search(model: ASMModel, frame: FaceFrame, pose: Similarity, b: np.n
         image, unit = frame.levels[level], 2.0**level
         for _ in range(s.iterations):
             x = shape_model.image_shape(pose, b) / unit
-            if s.profile == "2d":
-                moves, _ = search_patches(image, x, pose.angle, model.patch_models[level], s.patch_half,
+            if s.profile == "2d" and level == 0:
+                moves, _ = search_patches(image, x, pose.angle, model.patch_model, s.patch_half,
                                           s.patch_reach)
             else:
                 normals = layout.normals(x)
@@ -118,7 +118,7 @@ def fit_score(model: ASMModel, image: np.ndarray, points: np.ndarray, angle: flo
     """Mean Mahalanobis distance per value of the level-0 patches at ``points`` (N, 2, crop px)."""
     half = model.settings.patch_half
     desc = gradient_patches(sample_grids(image, points, angle, half + 1), half)
-    return float(np.mean(patch_costs(desc, model.patch_models[0])) / desc.shape[-1])
+    return float(np.mean(patch_costs(desc, model.patch_model)) / desc.shape[-1])
 
 
 def start_shape(model: ASMModel, detection: Detection, params: np.ndarray | None = None) -> np.ndarray:

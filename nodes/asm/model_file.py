@@ -20,10 +20,17 @@ from nodes.asm.regression import Stage
 from nodes.asm.shape_model import ShapeModel
 
 FORMAT = "nodeflow-asm"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 PATCH_ARRAYS = ("mean", "basis", "inv_var", "inv_rest")
 STAGE_ARRAYS = ("feature_mean", "weights", "target_mean")
+
 DEFAULT_MODEL = Path(__file__).resolve().parents[1] / "data" / "asm_ibug68.npz"
+
+
+def _stored_dtype(key: str) -> type:
+    """Half precision (relative error 5e-4) for the two big arrays, the patch basis and the
+    regression weights, which keeps the shipped file small; single precision for the rest."""
+    return np.float16 if key == "patch_basis" or key.endswith("_weights") else np.float32
 
 
 @dataclass(frozen=True)
@@ -47,8 +54,9 @@ class SearchSettings:
     converged : float
         A level stops when this share of landmarks moved at most one pixel.
     profile : str
-        "2d" (gradient patches searched over a grid, default) or "1d" (the
-        classical derivative profiles along the normals).
+        "2d" (gradient patches searched over a grid at the finest level, 1D
+        profiles at the coarser ones, as in Milborrow & Nicolls 2008; default)
+        or "1d" (the classical derivative profiles along the normals throughout).
     patch_half : int
         Half-size of the 2D patches, px of their level.
     patch_reach : int
@@ -97,8 +105,8 @@ class ASMModel:
     shape_model : ShapeModel
     profile_mean : (L, N, P) float
     profile_inv_cov : (L, N, P, P) float
-    patch_models : list of dict
-        Per level, the 2D patch model of :func:`nodes.asm.patches.train_patch_model`.
+    patch_model : dict
+        The finest level's 2D patch model (:func:`nodes.asm.patches.train_patch_model`).
     box_shapes : dict of str to (N, 2)
         Mean shape in each detector kind's box (origin at its corner, unit = its width).
     settings : SearchSettings
@@ -113,7 +121,7 @@ class ASMModel:
     shape_model: ShapeModel
     profile_mean: np.ndarray
     profile_inv_cov: np.ndarray
-    patch_models: list
+    patch_model: dict
     box_shapes: dict
     settings: SearchSettings
     meta: dict = field(default_factory=dict)
@@ -129,7 +137,7 @@ class ASMModel:
                   "variances": self.shape_model.variances, "profile_mean": self.profile_mean,
                   "profile_inv_cov": self.profile_inv_cov}
         arrays.update({f"box_{k}": v for k, v in self.box_shapes.items()})
-        arrays.update({f"patch{lv}_{k}": v for lv, m in enumerate(self.patch_models) for k, v in m.items()})
+        arrays.update({f"patch_{k}": v for k, v in self.patch_model.items()})
         for i, stage in enumerate(self.stages):
             arrays.update({f"stage{i}_{k}": getattr(stage, k) for k in STAGE_ARRAYS})
         if self.basis is not None:
@@ -137,7 +145,7 @@ class ASMModel:
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as fh:
             np.savez_compressed(fh, meta=np.array(json.dumps(header)),
-                                **{k: v.astype(np.float32) for k, v in arrays.items()})
+                                **{k: v.astype(_stored_dtype(k)) for k, v in arrays.items()})
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> ASMModel:
@@ -163,8 +171,7 @@ class ASMModel:
             shape = ShapeModel(arrays["mean"], arrays["modes"], arrays["variances"],
                                float(header["limit"]))
             boxes = {k: arrays[f"box_{k}"] for k in header["box_kinds"]}
-            patches = [{k: arrays[f"patch{lv}_{k}"].astype(np.float32) for k in PATCH_ARRAYS}
-                       for lv in range(settings.levels)]
+            patches = {k: arrays[f"patch_{k}"].astype(np.float32) for k in PATCH_ARRAYS}
             stages = [Stage(int(level), int(cell), settings.hog_cells,
                             *(arrays[f"stage{i}_{k}"].astype(np.float32) for k in STAGE_ARRAYS))
                       for i, (level, cell) in enumerate(settings.stages)]

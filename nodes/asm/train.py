@@ -2,7 +2,7 @@
 
 Procrustes + PCA shape model of the training shapes and their mirror images;
 per level and landmark, the mean and covariance of the normalised derivative
-profiles (1D) and gradient patches (2D) at the true points; per detector
+profiles (1D), and at the finest level of gradient patches (2D), at the true points; per detector
 kind, the median true shape in the detection box; the pose scatter of those
 starting shapes around the truth, from which the regression stages draw
 their training starts. The validation faces are left out and named in the file.
@@ -101,15 +101,13 @@ def train_asm(data: Path, settings: SearchSettings | None = None, variance_kept:
                                       variance_kept, limit)
     for frame, (_, crop_pts) in zip(frames, truths, strict=True):
         angle = align_similarity(shape_model.mean, crop_pts).angle
-        patches.append([gradient_patches(sample_grids(frame.levels[lv], crop_pts / 2**lv, angle,
-                                                      settings.patch_half + 1), settings.patch_half)[:, 0, 0]
-                        for lv in range(settings.levels)])
-    profiles, patches = np.asarray(profiles), np.asarray(patches)
+        grids = sample_grids(frame.levels[0], crop_pts, angle, settings.patch_half + 1)
+        patches.append(gradient_patches(grids, settings.patch_half)[:, 0, 0])
+    profiles = np.asarray(profiles)
     stats = [train_profile_model(profiles[:, lv], ridge) for lv in range(settings.levels)]
-    patch_models = [train_patch_model(patches[:, lv], settings.patch_components, ridge)
-                    for lv in range(settings.levels)]
+    patch_model = train_patch_model(np.asarray(patches), settings.patch_components, ridge)
     partial = ASMModel(shape_model, np.stack([m for m, _ in stats]), np.stack([c for _, c in stats]),
-                       patch_models, box_shapes, settings, {})
+                       patch_model, box_shapes, settings, {})
     pairs = [(start_shape(partial, d), pts) for d, pts in detections]
     scatter_mean, scatter_cov = pose_scatter(shape_model, pairs)
     basis = correction_basis(shape_model)
@@ -133,5 +131,5 @@ def train_asm(data: Path, settings: SearchSettings | None = None, variance_kept:
             "box_shape_faces": {k: len(v) for k, v in kinds.items()},
             "start_pose_scatter": {"mean": scatter_mean.tolist(), "cov": scatter_cov.tolist()},
             "seed": seed, "seconds": round(time.perf_counter() - t0, 1)}
-    return ASMModel(shape_model, partial.profile_mean, partial.profile_inv_cov, patch_models, box_shapes,
+    return ASMModel(shape_model, partial.profile_mean, partial.profile_inv_cov, patch_model, box_shapes,
                     settings, meta, stages, basis)
