@@ -229,8 +229,10 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     name = _clip_input(args.graph, args.clip_input, inputs)
     values: list[str] = []
     for clip in args.clips:
-        _, found = expand_over(f"{name}={clip}") if clip else (name, [])
-        values.extend(found)
+        try:
+            values.extend(expand_over(f"{name}={clip}")[1])
+        except ValueError as exc:
+            raise UsageError(str(exc)) from exc
     out_root = args.out or Path("runs") / args.graph.stem
     mode = args.mode or "stream"
     cache_dir = None if args.no_cache else str(args.cache_dir or default_cache_dir())

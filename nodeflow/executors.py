@@ -15,6 +15,7 @@ processes, one thread each, or the scheduler at ``address``).
 from __future__ import annotations
 
 import json
+import socket
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -24,7 +25,9 @@ from typing import Any
 from tqdm import tqdm
 
 from nodeflow.cache import Cache
-from nodeflow.errors import EXIT_INVALID, EXIT_OK, EXIT_PARTIAL, EXIT_RUNTIME, GraphInvalid, NodeflowError
+from nodeflow.errors import EXIT_INVALID, EXIT_RUNTIME, GraphInvalid, NodeflowError
+from nodeflow.graph import load_graph
+from nodeflow.runs import combined_exit_code, run_graph
 
 TASK_FILE = "task.json"
 TRIM_BYTES = 128 * 2**20
@@ -66,11 +69,6 @@ def is_done(task: Task) -> bool:
 
 def run_task(task: Task, force: bool = False) -> dict[str, Any]:
     """Run one task; returns ``{labels, out_dir, status, exit_code, error, seconds, frames, host}``."""
-    import socket
-
-    from nodeflow.graph import load_graph
-    from nodeflow.runs import run_graph
-
     t0 = time.perf_counter()
     result: dict[str, Any] = {**task.labels, "out_dir": task.out_dir, "host": socket.gethostname()}
     if not force and is_done(task):
@@ -179,13 +177,8 @@ def run_tasks(tasks: list[Task], executor: LocalExecutor | DaskExecutor, force: 
 
 
 def exit_code(results: list[dict[str, Any]]) -> int:
-    """0 when every run succeeded (or was done), 3 when some failed, else the failures' shared code."""
-    failed = [r for r in results if r["status"] not in ("ok", "done")]
-    if not failed:
-        return EXIT_OK
-    if len(failed) < len(results) or len({r["exit_code"] for r in failed}) > 1:
-        return EXIT_PARTIAL
-    return failed[0]["exit_code"]
+    """The exit code of these runs (:func:`nodeflow.runs.combined_exit_code`)."""
+    return combined_exit_code([(r["status"], r["exit_code"]) for r in results])
 
 
 def write_summary(results: list[dict[str, Any]], path: Path, executor: str) -> None:

@@ -201,13 +201,17 @@ def run_many(path: str | Path, over_name: str, values: list[Any], out_root: str 
     (out_root / "batch.json").write_text(json.dumps(
         [{"clip": r.name, "input": str(r.value), "status": r.status, "error": r.error,
           "out_dir": str(r.out_dir)} for r in results], indent=2))
-    failed = [r for r in results if r.status != "ok"]
+    return results, combined_exit_code([(r.status, r.exit_code) for r in results])
+
+
+def combined_exit_code(outcomes: list[tuple[str, int]]) -> int:
+    """Exit code of many runs from their (status, exit code): 0 when all succeeded (or were
+    already done), 130 when one was interrupted, 3 when some failed, else the failures' shared code."""
+    failed = [(status, code) for status, code in outcomes if status not in ("ok", "done")]
     if not failed:
-        code = EXIT_OK
-    elif any(r.status == "interrupted" for r in failed):
-        code = EXIT_INTERRUPTED
-    elif len(failed) < len(results) or len({r.exit_code for r in failed}) > 1:
-        code = EXIT_PARTIAL
-    else:
-        code = failed[0].exit_code
-    return results, code
+        return EXIT_OK
+    if any(status == "interrupted" for status, _ in failed):
+        return EXIT_INTERRUPTED
+    if len(failed) < len(outcomes) or len({code for _, code in failed}) > 1:
+        return EXIT_PARTIAL
+    return failed[0][1]

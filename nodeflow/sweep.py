@@ -117,10 +117,11 @@ class Sweep:
     def tasks(self, out_root: Path, cache_dir: Path | None) -> list[Task]:
         """One task per (variant, clip), into ``out_root/<variant>/<clip>/``."""
         tasks = []
+        shared, clips = self._expand(self.spec.inputs), self.clips()
         for vi, (variant, (v_inputs, overrides)) in enumerate(self.variants().items()):
-            for ci, (clip, c_inputs) in enumerate(self.clips().items()):
+            for ci, (clip, c_inputs) in enumerate(clips.items()):
                 out_dir = out_root / f"v{vi:02d}_{_slug(variant)}" / f"c{ci:02d}_{_slug(clip)}"
-                inputs = {**self._expand(self.spec.inputs), **c_inputs, **self._expand(v_inputs)}
+                inputs = {**shared, **c_inputs, **self._expand(v_inputs)}
                 tasks.append(Task(str(self.graph), inputs,
                                   tuple(overrides), str(out_dir), self.spec.mode,
                                   None if cache_dir is None else str(cache_dir), True,

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
 from threadpoolctl import threadpool_limits
@@ -83,7 +84,7 @@ def _eval(args: argparse.Namespace) -> int:
     if args.limit:
         faces = faces[: args.limit]
     if not faces:
-        print(f"error: none of the model's validation faces are in {data}")
+        print(f"error: none of the model's validation faces are in {data}", file=sys.stderr)
         return EXIT_INVALID
     with threadpool_limits(1):
         results = evaluate_faces(model, faces, progress=not args.no_progress)

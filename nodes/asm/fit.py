@@ -20,7 +20,7 @@ from nodes.asm.face_frame import FaceFrame, face_frame
 from nodes.asm.layout import ibug68
 from nodes.asm.model_file import ASMModel
 from nodes.asm.patches import gradient_patches, patch_costs, sample_grids, search_patches
-from nodes.asm.profiles import search_offsets
+from nodes.asm.profiles import search_offsets, subpixel_argmin
 from nodes.asm.regression import apply_stage
 from nodes.asm.shape_model import Similarity
 
@@ -47,17 +47,6 @@ class FitResult:
     score: float
     iterations: int
     ms: float
-
-
-def _subpixel(costs: np.ndarray) -> np.ndarray:
-    """(N,) offset of each row's minimum, refined by a parabola through its neighbours."""
-    best = np.argmin(costs, axis=1)
-    inner = np.clip(best, 1, costs.shape[1] - 2)
-    rows = np.arange(len(costs))
-    left, mid, right = costs[rows, inner - 1], costs[rows, inner], costs[rows, inner + 1]
-    denom = left - 2 * mid + right
-    shift = np.where((denom > 1e-12) & (inner == best), 0.5 * (left - right) / np.maximum(denom, 1e-12), 0.0)
-    return best + np.clip(shift, -0.5, 0.5)
 
 
 def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
@@ -106,7 +95,7 @@ def _profile_search(model: ASMModel, frame: FaceFrame, pose: Similarity, b: np.n
                 normals = layout.normals(x)
                 _, costs = search_offsets(image, x, normals, model.profile_mean[level],
                                           model.profile_inv_cov[level], s.reach)
-                moves = (_subpixel(costs) - s.reach)[:, None] * normals
+                moves = (subpixel_argmin(costs) - s.reach)[:, None] * normals
             pose, b = shape_model.fit((x + moves) * unit, b=b)
             iterations += 1
             if np.mean(np.linalg.norm(moves, axis=1) <= 1.0) >= s.converged:

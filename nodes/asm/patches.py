@@ -14,6 +14,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from nodes.asm.profiles import parabola_shift
+
 
 def sample_grids(image: np.ndarray, points: np.ndarray, angle: float, half: int) -> np.ndarray:
     """(N, 2·half + 1, 2·half + 1) bilinear samples on face-aligned grids centred on the points.
@@ -99,16 +101,11 @@ def search_patches(image: np.ndarray, points: np.ndarray, angle: float, model: d
     flat = costs.reshape(n, -1).argmin(axis=1)
     row, col = np.divmod(flat, w)
     rows = np.arange(n)
-    du = _parabola(costs[rows, row, np.clip(col - 1, 0, w - 1)], costs[rows, row, col],
-                   costs[rows, row, np.clip(col + 1, 0, w - 1)], (col > 0) & (col < w - 1))
-    dv = _parabola(costs[rows, np.clip(row - 1, 0, w - 1), col], costs[rows, row, col],
-                   costs[rows, np.clip(row + 1, 0, w - 1), col], (row > 0) & (row < w - 1))
+    du = parabola_shift(costs[rows, row, np.clip(col - 1, 0, w - 1)], costs[rows, row, col],
+                        costs[rows, row, np.clip(col + 1, 0, w - 1)], (col > 0) & (col < w - 1))
+    dv = parabola_shift(costs[rows, np.clip(row - 1, 0, w - 1), col], costs[rows, row, col],
+                        costs[rows, np.clip(row + 1, 0, w - 1), col], (row > 0) & (row < w - 1))
     u, v = col - reach + du, row - reach + dv
     c, s = np.cos(angle), np.sin(angle)
     return np.stack([c * u - s * v, s * u + c * v], axis=1), costs
 
-
-def _parabola(left: np.ndarray, mid: np.ndarray, right: np.ndarray, inner: np.ndarray) -> np.ndarray:
-    denom = left - 2 * mid + right
-    shift = np.where(inner & (denom > 1e-12), 0.5 * (left - right) / np.maximum(denom, 1e-12), 0.0)
-    return np.clip(shift, -0.5, 0.5)

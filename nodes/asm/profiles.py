@@ -74,6 +74,24 @@ def search_offsets(image: np.ndarray, points: np.ndarray, normals: np.ndarray, m
     return np.argmin(costs, axis=1) - reach, costs
 
 
+def parabola_shift(left: np.ndarray, mid: np.ndarray, right: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Sub-pixel shift (within ±0.5) of a minimum from the costs at it and its two neighbours.
+
+    ``inner`` marks minima that have both neighbours (elsewhere the shift is 0).
+    """
+    denom = left - 2 * mid + right
+    shift = np.where(inner & (denom > 1e-12), 0.5 * (left - right) / np.maximum(denom, 1e-12), 0.0)
+    return np.clip(shift, -0.5, 0.5)
+
+
+def subpixel_argmin(costs: np.ndarray) -> np.ndarray:
+    """(N,) position of each row's minimum of ``costs`` (N, W), refined by a parabola."""
+    best = np.argmin(costs, axis=1)
+    rows, last = np.arange(len(costs)), costs.shape[1] - 1
+    return best + parabola_shift(costs[rows, np.maximum(best - 1, 0)], costs[rows, best],
+                                 costs[rows, np.minimum(best + 1, last)], (best > 0) & (best < last))
+
+
 def train_profile_model(profiles: np.ndarray, ridge: float) -> tuple[np.ndarray, np.ndarray]:
     """Mean (N, P) and regularised inverse covariance (N, P, P) of training profiles (S, N, P).
 

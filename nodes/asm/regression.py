@@ -104,7 +104,7 @@ def train_stage(level: int, cell: int, cells: int, samples: list, basis: np.ndar
     The caller moves the samples on with :func:`apply_stage` afterwards.
     """
     x = np.stack([features(fr, pose.apply(shape_model.shape(b)), pose.angle, level, cell, cells)
-                  for fr, _, pose, b in samples]).astype(np.float32)
+                  for fr, _, pose, b in samples]).astype(np.float64)
     y = np.stack([basis.T @ (pose.invert(truth) - shape_model.shape(b)).ravel()
                   for _, truth, pose, b in samples]).astype(np.float32)
-    return Stage(level, cell, cells, *ridge_fit(x.astype(np.float64), y.astype(np.float64), ridge))
+    return Stage(level, cell, cells, *ridge_fit(x, y.astype(np.float64), ridge))
