@@ -153,6 +153,23 @@ def _emit(text: str, out: Path | None) -> None:
         print(f"wrote {out}", file=sys.stderr)
 
 
+def written_lines(paths: list[Path], out_dir: Path, fold_above: int = 5) -> list[str]:
+    """One ``wrote PATH`` line per file; a sub-folder of the run with many files is one line."""
+    by_folder: dict[Path, list[Path]] = {}
+    for path in paths:
+        by_folder.setdefault(path.parent, []).append(path)
+    lines, folded = [], set()
+    for path in paths:
+        folder = path.parent
+        if folder != Path(out_dir) and len(by_folder[folder]) > fold_above:
+            if folder not in folded:
+                folded.add(folder)
+                lines.append(f"wrote {folder}/ ({len(by_folder[folder])} files)")
+            continue
+        lines.append(f"wrote {path}")
+    return lines
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     inputs = _pairs(args.input, "-i")
     cache = None if args.no_cache or args.mode != "batch" else Cache(args.cache_dir)
@@ -185,8 +202,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
               + (f" ({', '.join(cached)})" if cached else ""))
     for line in outcome.report:
         print(line)
-    for path in outcome.written:
-        print(f"wrote {path}")
+    for line in written_lines(outcome.written, out_dir):
+        print(line)
     print(f"manifest: {out_dir / 'manifest.json'}")
     if outcome.error:
         print(f"error: {outcome.error}", file=sys.stderr)

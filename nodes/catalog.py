@@ -3,7 +3,9 @@
 from nodes.asm_init import ASMInit
 from nodes.camera_pair import CameraPair
 from nodes.capture_writer import CaptureWriter
+from nodes.deform3d import Deform3D
 from nodes.delaunay import Delaunay
+from nodes.face_targets import CartoonTarget, HeadTarget
 from nodes.feature_vertices import FeatureVertices
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
@@ -11,13 +13,20 @@ from nodes.lk_tracker import LKTracker
 from nodes.lk_vertex_tracker import LKVertexTracker
 from nodes.lm_mesh_tracker import LMMeshTracker
 from nodes.markup_select import MarkupSelect
+from nodes.mesh_writer import Mesh3DWriter
 from nodes.metrics import Metrics
 from nodes.particle_filter import ParticleFilter
+from nodes.rbf_retarget import RBFRetarget
+from nodes.render2d import Render2D
+from nodes.render3d import Render3D
+from nodes.retarget_writer import RetargetWriter
+from nodes.side_by_side import SideBySide
 from nodes.synthetic_face import SyntheticFace
 from nodes.tracking_monitor import TrackingMonitor
 
 __nodeflow_nodes__ = [
     CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,
     ParticleFilter, LaplacianInit, LMMeshTracker, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
-    CaptureWriter,
+    CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
+    Mesh3DWriter, SideBySide,
 ]

@@ -34,12 +34,16 @@ class Markup:
         Indices (into this markup's points) of the face outline polygon.
     holes : dict of str to tuple of int
         Optional hole polygons, same indexing.
+    stable : tuple of int
+        Points that follow the head rather than the expression (same
+        indexing; all points when the file names none).
     """
 
     name: str
     groups: dict
     outline: tuple
     holes: dict
+    stable: tuple = ()
 
     @property
     def entries(self) -> list:
@@ -63,12 +67,12 @@ class Markup:
         raise UserError(f"{path}: {len(raw)} points; expected 68 iBUG landmarks or the {self.size} "
                         f"points of markup '{self.name}'")
 
-    def select(self, landmarks: np.ndarray) -> np.ndarray:
-        """(68, 2) source landmarks → (size, 2) float32 markup points."""
+    def select(self, landmarks: np.ndarray, dtype: type = np.float32) -> np.ndarray:
+        """(68, d) source landmarks → (size, d) markup points (float32 unless ``dtype``)."""
         landmarks = np.asarray(landmarks, np.float64)
         out = [landmarks[list(e)].mean(axis=0) if isinstance(e, tuple) else landmarks[e]
                for e in self.entries]
-        return np.asarray(out, np.float32)
+        return np.asarray(out, dtype)
 
 
 @cache
@@ -82,4 +86,8 @@ def load_markup(name: str) -> Markup:
     groups = {g: tuple(tuple(e) if isinstance(e, list) else int(e) for e in entries)
               for g, entries in doc["groups"].items()}
     holes = {h: tuple(int(i) for i in idx) for h, idx in (doc.get("holes") or {}).items()}
-    return Markup(doc["name"], groups, tuple(int(i) for i in doc["outline"]), holes)
+    size = sum(len(g) for g in groups.values())
+    stable = tuple(int(i) for i in doc.get("stable") or range(size))
+    if any(not 0 <= i < size for i in stable):
+        raise UserError(f"markup {path}: 'stable' names points outside 0..{size - 1}")
+    return Markup(doc["name"], groups, tuple(int(i) for i in doc["outline"]), holes, stable)

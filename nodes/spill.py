@@ -70,6 +70,13 @@ class SpillArray:
                 block = np.fromfile(src, self.dtype, count=n * row_items).reshape(n, *self.shape)
                 fh.write(np.ascontiguousarray(block if columns is None else block[:, columns]).tobytes())
 
+    def view(self) -> np.ndarray:
+        """The rows so far, (rows, *shape), as a read-only memory map of the file."""
+        self._file.flush()
+        if not self.rows:
+            return np.zeros((0, *(self.shape or (0,))), self.dtype)
+        return np.memmap(self.path, self.dtype, "r", shape=(self.rows, *self.shape))
+
     def close(self) -> None:
         if not self._file.closed:
             self._file.close()

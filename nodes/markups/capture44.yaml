@@ -16,3 +16,7 @@ holes:
   mouth: [36, 37, 38, 39, 40, 41, 42, 43]
   left_eye: [19, 20, 21, 22]
   right_eye: [23, 24, 25, 26]
+# Points that move with the head but hardly with the expression (indices into
+# the 44 points): the top of the jaw line by the ears, the eye corners and the
+# nose. Retargeting estimates the head's motion from them.
+stable: [0, 14, 19, 21, 23, 25, 27, 28, 29, 30, 31, 32, 33, 34, 35]

@@ -89,6 +89,16 @@ class MultiquadricRBF:
             out += x @ self.affine[:-1] + self.affine[-1]
         return out
 
+    def jacobian(self, points: np.ndarray) -> np.ndarray:
+        """(m, k, d) derivatives ∂f_k/∂x_d at ``points`` (m, d): the map's local linear part."""
+        x = np.asarray(points, np.float64)
+        diff = x[:, None, :] - self.centres[None, :, :]
+        h = np.sqrt(np.sum(diff**2, axis=2) + self.widths[None, :] ** 2)
+        jac = np.einsum("mjd,jk->mkd", diff / h[:, :, None], self.weights)
+        if self.affine is not None:
+            jac += self.affine[:-1].T[None]
+        return jac
+
 
 def mean_edge_length(vertices: np.ndarray, triangles: np.ndarray) -> float:
     """Mean length of the unique edges of a triangle mesh (vertices (V, d), triangles (F, 3))."""

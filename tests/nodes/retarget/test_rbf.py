@@ -52,3 +52,15 @@ def test_displacement_scale_is_the_ratio_of_mean_edge_lengths():
     square = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     assert mean_edge_length(square, tri) == pytest.approx((4 + np.sqrt(2)) / 5)
     assert displacement_scale(square, tri, square * 2.5, tri) == pytest.approx(2.5)
+
+
+@pytest.mark.parametrize("affine", [True, False])
+def test_jacobian_matches_finite_differences(affine):
+    rng = np.random.default_rng(3)
+    centres = rng.uniform(0, 100, (20, 2))
+    rbf = MultiquadricRBF.fit(centres, np.column_stack([np.sin(centres[:, 0] / 20), centres[:, 1] ** 1.1]),
+                              affine)
+    x = rng.uniform(10, 90, (5, 2))
+    step = 1e-5
+    numeric = np.stack([(rbf(x + step * e) - rbf(x - step * e)) / (2 * step) for e in np.eye(2)], axis=2)
+    np.testing.assert_allclose(rbf.jacobian(x), numeric, rtol=1e-6, atol=1e-8)

@@ -1,0 +1,98 @@
+"""Render3D: pictures of the deformed 3D target, rendered offscreen with pyvista (VTK).
+
+One plotter for the run: the mesh is added once with its vertex colours and
+each frame only its points change; the camera is set from the rest mesh
+(front view turned by ``azimuth`` / ``elevation``) and then kept, so head
+motion shows. Frames without vertices show the target at rest. Emits each
+image (for the demo's side-by-side) and optionally writes an MP4.
+
+YAML::
+
+    render3d:
+      type: Render3D
+      params: {size: [512, 512], video: null}
+      inputs: {frame: src.frame, target: head.target@latest, vertices: deform.vertices}
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from nodeflow.node import Node
+from nodeflow.ports import Input, Output
+from nodes.deform3d import TARGET_VERTICES
+from nodes.face_targets import TARGET3D
+from nodes.render2d import IMAGE
+from nodes.retarget.targets import Target3D
+from nodes.types import FRAME, Frame
+from nodes.video_out import FrameWriter
+
+
+def polydata(vertices: np.ndarray, triangles: np.ndarray) -> Any:
+    """A pyvista PolyData of a triangle mesh."""
+    import pyvista as pv
+
+    faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
+    return pv.PolyData(np.asarray(vertices, np.float64), faces)
+
+
+class Render3D(Node):
+    """Render the 3D target each frame (offscreen pyvista); optional MP4."""
+
+    cacheable = False
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        size: tuple[int, int] = Field((512, 512), description="image width and height, px")
+        azimuth: float = Field(20.0, description="camera turn from the front, degrees")
+        elevation: float = Field(8.0, description="camera tilt, degrees")
+        video: str | None = Field(None, description="MP4 in the run folder (null: none)")
+
+    frame = Input(FRAME, description="the source frames (timing)")
+    target = Input(TARGET3D, description="the 3D target (hold it with @latest)")
+    vertices = Input(TARGET_VERTICES, optional=True, description="deformed vertices this frame")
+    image = Output(IMAGE, description="the rendered frame (H,W,3) BGR")
+
+    def open(self) -> None:
+        self._writer = FrameWriter(self.run, self.params.video)
+        self._plotter = None
+
+    def _scene(self, target: Target3D) -> None:
+        import pyvista as pv
+
+        self._mesh = polydata(target.vertices, target.triangles)
+        self._plotter = pv.Plotter(off_screen=True, window_size=list(self.params.size))
+        self._plotter.set_background("white")
+        if target.colours is not None:
+            self._mesh["rgb"] = target.colours
+            self._plotter.add_mesh(self._mesh, scalars="rgb", rgb=True, smooth_shading=True)
+        else:
+            self._plotter.add_mesh(self._mesh, color=(0.92, 0.78, 0.68), smooth_shading=True)
+        self._plotter.camera_position = "xy"
+        self._plotter.reset_camera()
+        self._plotter.camera.azimuth = self.params.azimuth
+        self._plotter.camera.elevation = self.params.elevation
+        self._plotter.camera.zoom(1.15)
+        self._rest = np.asarray(target.vertices, np.float64)
+
+    def process(self, timestamp: int, frame: Frame, target: Target3D,
+                vertices: np.ndarray | None = None) -> dict[str, Any]:
+        if self._plotter is None:
+            self._scene(target)
+        self._mesh.points = self._rest if vertices is None else np.asarray(vertices, np.float64)
+        self._mesh.compute_normals(inplace=True, cell_normals=False, split_vertices=False)
+        self._plotter.render()
+        rgb = self._plotter.screenshot(return_img=True)
+        image = np.ascontiguousarray(rgb[:, :, ::-1])
+        self._writer.write(image, frame.index, frame.fps)
+        return {"image": image}
+
+    def close(self) -> None:
+        if getattr(self, "_writer", None) is not None:
+            self._writer.close()
+        if getattr(self, "_plotter", None) is not None:
+            self._plotter.close()
+            self._plotter = None

@@ -1,0 +1,105 @@
+"""Retargeting: identity retargeting reproduces the capture, head motion apart from expression, 3D lifting."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nodeflow.errors import UserError
+from nodes.delaunay import build_mesh
+from nodes.landmarks_io import read_landmarks
+from nodes.markup import load_markup
+from nodes.retarget import similarity
+from nodes.retarget.rig import build_rig
+from nodes.retarget.targets import Target2D, load_target2d, load_target3d
+
+ASTRONAUT = Path(__file__).resolve().parents[3] / "nodes" / "data" / "astronaut_68.json"
+MARKUP = load_markup("capture44")
+
+
+@pytest.fixture(scope="module")
+def source():
+    points = MARKUP.select(read_landmarks(ASTRONAUT))
+    return build_mesh(points, MARKUP, 300)
+
+
+def _expression(mesh, amount: float = 1.0) -> np.ndarray:
+    """A smooth non-rigid motion of the mesh: the lower face opens, the brows rise."""
+    v = mesh.vertices.astype(np.float64)
+    centre = v.mean(axis=0)
+    below = np.clip((v[:, 1] - centre[1]) / 60.0, 0, None)
+    above = np.clip((centre[1] - v[:, 1]) / 60.0, 0, None)
+    return np.column_stack([0.5 * np.sin(v[:, 0] / 30.0), 6.0 * below**2 - 3.0 * above]) * amount
+
+
+def _rig(mesh, target, **kw):
+    return build_rig(mesh.vertices, mesh.triangles, mesh.feature_index, MARKUP.stable, target, **kw)
+
+
+@pytest.mark.parametrize("head_mode", ["separate", "raw"])
+@pytest.mark.parametrize("correspondence", ["features", "vertices"])
+def test_identity_retargeting_reproduces_the_capture(source, head_mode, correspondence):
+    features = source.vertices[source.feature_index].astype(float)
+    itself = Target2D(np.zeros((512, 512, 3), np.uint8), features, "self")
+    rig = _rig(source, itself, head_mode=head_mode, correspondence=correspondence)
+    np.testing.assert_allclose(rig.rest, source.vertices, atol=1e-6)
+    assert rig.scale == pytest.approx(1.0, abs=1e-9)
+    turn = similarity.fit_similarity(np.eye(2), np.eye(2))
+    turn[:2, :2] = 1.05 * np.array([[np.cos(0.1), -np.sin(0.1)], [np.sin(0.1), np.cos(0.1)]])
+    turn[:2, 2] = [12.0, -5.0]
+    for frame in (source.vertices + _expression(source),
+                  similarity.apply(turn, source.vertices + _expression(source, 0.5))):
+        points, head = rig.transfer(frame)
+        np.testing.assert_allclose(similarity.apply(head, points), frame, atol=1e-6)
+
+
+def test_a_head_turn_moves_the_target_rigidly_and_leaves_the_expression_alone(source):
+    rig = _rig(source, load_target2d(MARKUP))
+    expressive = source.vertices + _expression(source)
+    still, still_head = rig.transfer(expressive)
+    turn = np.eye(3)
+    turn[:2, :2] = 0.9 * np.array([[np.cos(0.25), -np.sin(0.25)], [np.sin(0.25), np.cos(0.25)]])
+    turn[:2, 2] = [30.0, 10.0]
+    turned, head = rig.transfer(similarity.apply(turn, expressive))
+    np.testing.assert_allclose(turned, still, atol=1e-6)
+    np.testing.assert_allclose(head[:2, :2], turn[:2, :2] @ still_head[:2, :2], atol=1e-9)
+    raw = _rig(source, load_target2d(MARKUP), head_mode="raw")
+    smeared, _ = raw.transfer(similarity.apply(turn, expressive))
+    assert np.abs(smeared - still).max() > 10.0
+
+
+def test_displacements_are_scaled_by_the_edge_length_ratio(source):
+    features = source.vertices[source.feature_index]
+    big = Target2D(np.zeros((900, 900, 3), np.uint8), 2.0 * features + 40.0, "big")
+    rig = _rig(source, big, head_mode="raw")
+    assert rig.scale == pytest.approx(2.0, rel=1e-6)
+    d = _expression(source)
+    points, _ = rig.transfer(source.vertices + d)
+    np.testing.assert_allclose(points - rig.rest, 2.0 * d, atol=1e-9)
+    local = _rig(source, big, head_mode="raw", displacement="local")
+    np.testing.assert_allclose(local.transfer(source.vertices + d)[0] - local.rest, 2.0 * d, atol=1e-5)
+
+
+def test_a_monocular_capture_drives_a_3d_target_along_its_surface(source):
+    target = load_target3d(MARKUP, vertices=3000)
+    rig = _rig(source, target)
+    assert rig.lift and rig.rest.shape == (source.n_vertices, 3)
+    on_surface = rig.surface.positions(target.vertices, target.triangles)
+    np.testing.assert_allclose(rig.rest, on_surface)
+    feature_xy = rig.rest[source.feature_index, :2]
+    np.testing.assert_allclose(feature_xy, target.landmarks[:, :2], atol=1e-6)
+    points, head = rig.transfer(source.vertices + _expression(source))
+    moved = points - rig.rest
+    normal_part = np.abs(np.sum(moved * rig.normals, axis=1))
+    steep = np.abs(rig.normals[:, 2]) >= 0.2
+    assert normal_part[steep].max() < 1e-9
+    assert np.abs(moved[:, 1]).max() > 1.0
+    assert head.shape == (4, 4)
+
+
+def test_a_markup_mismatch_is_a_clear_error(source):
+    wrong = Target2D(np.zeros((10, 10, 3), np.uint8), np.zeros((10, 2)), "ten")
+    with pytest.raises(UserError, match="10 landmarks"):
+        _rig(source, wrong)
