@@ -1,15 +1,21 @@
-"""Speed of the retargeting pieces that exist so far, printed and written as JSON.
+"""Retargeting: speed of every per-frame piece, and Deform3D's accuracy on the Surrey Face Model.
 
-* RBF training (multiquadric, per-centre widths, affine term): on the 44
+Speed (one core, BLAS limited to one thread; medians and 95th percentiles):
+
+* RBF training (multiquadric, per-centre widths, affine term) on the 44
   feature points and on all ~300 vertices of a capture mesh (the two
-  correspondence variants), 2D.
-* The piecewise-affine warp of a 512x512 image by a displaced ~300-vertex mesh
-  covering most of it (Render2D's per-frame work).
+  correspondence variants), 2D; building the whole rig onto the cartoon.
+* Render2D's per-frame work on the 512x512 default cartoon: the transfer of
+  one frame's expression, the piecewise-affine warp and the head's similarity.
+* Deform3D on the default stylised head with 5,000 vertices driven by a
+  300-vertex capture mesh: the one-off factorisation, then per frame.
 
-One core (BLAS limited to one thread), medians and 95th percentiles over
-repeated runs.
+Accuracy (``--sfm``, needs ``../shared/data``): a 3D capture of each of the
+Surrey Face Model's six expressions (294 points: the 44 feature points and
+250 mesh vertices), retargeted onto the SFM mean face and deformed by
+Deform3D; error of every face vertex against the true expression (mm).
 
-    python benchmarks/bench_retarget.py --json benchmarks/results/retarget.json
+    python benchmarks/bench_retarget.py --sfm --json benchmarks/results/retarget.json
 """
 
 from __future__ import annotations
@@ -19,14 +25,24 @@ import time
 from functools import partial
 from pathlib import Path
 
-import cv2
 import numpy as np
 from results_io import write_results
 from scipy.spatial import Delaunay
 from threadpoolctl import threadpool_limits
 
+from nodes.delaunay import build_mesh
+from nodes.landmarks_io import read_landmarks
+from nodes.markup import load_markup
 from nodes.retarget.rbf import MultiquadricRBF
+from nodes.retarget.rig import build_rig
+from nodes.retarget.shell import ShellDeformer
+from nodes.retarget.similarity import apply
+from nodes.retarget.targets import Target3D, load_target2d, load_target3d
 from nodes.retarget.warp2d import PiecewiseAffineWarp
+from nodes.shared_data import shared_data_dir
+
+ASTRONAUT = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
+MARKUP = load_markup("capture44")
 
 
 def _times(fn, repeats: int) -> dict:
@@ -38,28 +54,97 @@ def _times(fn, repeats: int) -> dict:
     return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)), "n": repeats}
 
 
+def _expression(vertices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    centre = vertices.mean(axis=0)
+    below = np.clip((vertices[:, 1] - centre[1]) / 60.0, 0, None)
+    turn = np.array([[np.cos(0.05), -np.sin(0.05)], [np.sin(0.05), np.cos(0.05)]])
+    return (vertices - centre) @ turn.T + centre + [3.0, 1.0] + np.column_stack(
+        [np.zeros(len(vertices)), 5.0 * below**2]) + rng.normal(0, 0.05, vertices.shape)
+
+
+def speed(rng: np.random.Generator) -> dict:
+    results = {}
+    source = build_mesh(MARKUP.select(read_landmarks(ASTRONAUT)), MARKUP, 300)
+    frame = _expression(source.vertices.astype(np.float64), rng)
+    features = source.vertices[source.feature_index].astype(np.float64)
+    for name, centres in (("rbf_fit_44_centres", features), ("rbf_fit_300_centres", source.vertices)):
+        values = centres * 1.1 + rng.normal(0, 3, centres.shape)
+        results[name] = _times(partial(MultiquadricRBF.fit, centres, values), 30)
+    cartoon = load_target2d(MARKUP)
+    rig_args = (source.vertices, source.triangles, source.feature_index, MARKUP.stable)
+    results["rig_build_cartoon"] = _times(lambda: build_rig(*rig_args, cartoon), 20)
+    rig = build_rig(*rig_args, cartoon)
+    warp = PiecewiseAffineWarp(cartoon.image, rig.rest, rig.triangles)
+    points, head = rig.transfer(frame)
+    results["transfer_per_frame"] = _times(lambda: rig.transfer(frame), 200)
+    results["render2d_warp_512x512"] = {**_times(lambda: warp.render(points), 200),
+                                        "vertices": len(points), "triangles": len(rig.triangles)}
+
+    def render2d() -> None:
+        import cv2
+
+        image = warp.render(rig.transfer(frame)[0])
+        cv2.warpAffine(image, head[:2], (512, 512), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+    results["render2d_per_frame_512x512"] = _times(render2d, 200)
+    head_target = load_target3d(MARKUP, vertices=5000)
+    rig3d = build_rig(*rig_args, head_target)
+    t0 = time.perf_counter()
+    deformer = ShellDeformer(head_target.vertices, head_target.triangles, rig3d.surface)
+    factor_ms = 1000 * (time.perf_counter() - t0)
+    points3d, _ = rig3d.transfer(frame)
+    u = points3d - rig3d.rest
+    results["deform3d_per_frame"] = {**_times(lambda: deformer.deform(u), 200),
+                                     "target_vertices": len(head_target.vertices),
+                                     "driving_points": len(rig3d.rest), "factorisation_ms": factor_ms}
+    return results
+
+
+def sfm_accuracy(data: Path) -> dict:
+    sfm = np.load(data / "models3d" / "sfm" / "sfm_3448.npz")
+    v = sfm["mean_vertices"].astype(np.float64)
+    f = sfm["triangles"].astype(np.int64)
+    ids = sfm["ibug_vertex"]
+    target = Target3D(v, f, MARKUP.select(v[ids], np.float64), None, "sfm")
+    inner = Delaunay(target.landmarks[:, :2]).find_simplex(v[:, :2]) >= 0
+    pick = np.random.default_rng(0).choice(np.flatnonzero(inner), 250, replace=False)
+    source = np.vstack([target.landmarks, v[pick]])
+    rig = build_rig(source, Delaunay(source[:, :2]).simplices, np.arange(44), MARKUP.stable, target)
+    deformer = ShellDeformer(v, f, rig.surface)
+    out = {}
+    for name, delta in zip(sfm["blendshape_names"], sfm["blendshapes"].astype(np.float64), strict=True):
+        frame = np.vstack([MARKUP.select((v + delta)[ids], np.float64), (v + delta)[pick]])
+        points, head = rig.transfer(frame)
+        result = apply(head, deformer.deform(points - rig.rest))
+        error = np.linalg.norm(result - (v + delta), axis=1)[inner]
+        size = np.linalg.norm(delta, axis=1)[inner]
+        out[str(name)] = {"error_median_mm": float(np.median(error)),
+                          "error_p95_mm": float(np.percentile(error, 95)),
+                          "displacement_median_mm": float(np.median(size)),
+                          "displacement_p95_mm": float(np.percentile(size, 95)), "vertices": int(inner.sum())}
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--sfm", action="store_true", help="Deform3D accuracy on the Surrey Face Model")
     args = parser.parse_args()
-    rng = np.random.default_rng(0)
-    results = {}
     with threadpool_limits(1):
-        for n in (44, 300):
-            centres = rng.uniform(0, 400, (n, 2))
-            values = centres * 1.1 + rng.normal(0, 3, centres.shape)
-            results[f"rbf_fit_{n}_centres"] = _times(partial(MultiquadricRBF.fit, centres, values), 30)
-        image = cv2.GaussianBlur((rng.random((512, 512, 3)) * 255).astype(np.uint8), (0, 0), 3)
-        t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
-        points = np.vstack([np.column_stack([256 + 200 * np.cos(t), 256 + 220 * np.sin(t)]),
-                            rng.uniform(120, 390, (260, 2))])
-        triangles = Delaunay(points).simplices
-        warp = PiecewiseAffineWarp(image, points, triangles)
-        moved = points + rng.normal(0, 2, points.shape)
-        results["warp_512x512"] = {**_times(lambda: warp.render(moved), 100), "vertices": len(points),
-                                   "triangles": len(triangles)}
+        results = speed(np.random.default_rng(0))
     for name, r in results.items():
-        print(f"{name:24} median {r['median_ms']:7.2f} ms   p95 {r['p95_ms']:7.2f} ms")
+        print(f"{name:28} median {r['median_ms']:7.2f} ms   p95 {r['p95_ms']:7.2f} ms")
+    print(f"deform3d factorisation       {results['deform3d_per_frame']['factorisation_ms']:7.1f} ms (once)")
+    if args.sfm:
+        data = shared_data_dir()
+        if data is None:
+            raise SystemExit("--sfm needs the shared data (NODEFLOW_DATA or ../shared/data)")
+        with threadpool_limits(1):
+            results["sfm_expressions"] = sfm_accuracy(data)
+        for name, r in results["sfm_expressions"].items():
+            print(f"SFM {name:10} error median {r['error_median_mm']:.3f} mm  "
+                  f"p95 {r['error_p95_mm']:.3f} mm   (expression median "
+                  f"{r['displacement_median_mm']:.2f} mm, p95 {r['displacement_p95_mm']:.2f})")
     write_results(args.json, results)
 
 

@@ -82,12 +82,14 @@ def test_render2d_with_zero_displacement_returns_the_target_image(tmp_path):
     mesh = build_mesh(markup.select(read_landmarks(ASTRONAUT)), markup, 300)
     target = load_target2d(markup)
     rig = build_rig(mesh.vertices, mesh.triangles, mesh.feature_index, markup.stable, target)
-    node = Render2D("render", Render2D.Params(video=None), run=RunContext(out_dir=tmp_path))
+    node = Render2D("render", Render2D.Params(video=None, frames_dir="png"), run=RunContext(out_dir=tmp_path))
     node.open()
     frame = Frame(0, 0.0, np.zeros((64, 64, 3), np.uint8))
     image = node.process(0, frame, target, rig, rig.rest.copy(), np.eye(3))["image"]
     node.close()
     assert np.abs(image.astype(int) - target.image.astype(int)).max() <= 1
+    written = cv2.imread(str(tmp_path / "png" / "frame_00000.png"))
+    assert np.abs(written.astype(int) - target.image.astype(int)).max() <= 1
 
 
 def test_a_lost_face_leaves_the_targets_at_rest_and_marks_the_frames_invalid(tmp_path):
