@@ -53,8 +53,8 @@ def write_morph_animation(path: Path, rest: np.ndarray, triangles: np.ndarray, f
                       gl.ELEMENT_ARRAY_BUFFER)
     attributes = gl.Attributes(POSITION=position)
     if colours is not None:
-        attributes.COLOR_0 = buf.add(np.asarray(colours, np.uint8)[:, :3], gl.VEC3, gl.UNSIGNED_BYTE,
-                                     gl.ARRAY_BUFFER, normalized=True)
+        rgba = np.column_stack([np.asarray(colours, np.uint8)[:, :3], np.full(len(colours), 255, np.uint8)])
+        attributes.COLOR_0 = buf.add(rgba, gl.VEC4, gl.UNSIGNED_BYTE, gl.ARRAY_BUFFER, normalized=True)
     targets = [gl.Attributes(POSITION=buf.add(frame - rest, gl.VEC3, gl.FLOAT, gl.ARRAY_BUFFER, bounds=True))
                for frame in frames]
     count = len(frames)

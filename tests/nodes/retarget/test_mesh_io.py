@@ -68,3 +68,23 @@ def test_an_unreadable_mesh_is_a_clear_error(tmp_path):
     (tmp_path / "bad.ply").write_bytes(b"not a ply at all")
     with pytest.raises(UserError, match=r"bad\.ply"):
         read_mesh(tmp_path / "bad.ply")
+
+
+def test_gltf_vertex_attributes_are_4_byte_aligned(tmp_path, head):
+    """glTF 2.0 requires vertex attribute data aligned to 4 bytes (Khronos glTF-Validator checks it)."""
+    import pygltflib as gl
+
+    vertices, triangles, _, colours = head
+    path = tmp_path / "anim.glb"
+    write_morph_animation(path, vertices, triangles, vertices[None].astype(np.float32), 30.0, colours)
+    doc = gl.GLTF2().load_binary(str(path))
+    sizes = {gl.FLOAT: 4, gl.UNSIGNED_BYTE: 1, gl.UNSIGNED_INT: 4}
+    widths = {gl.SCALAR: 1, gl.VEC3: 3, gl.VEC4: 4}
+    primitive = doc.meshes[0].primitives[0]
+    attributes = [primitive.attributes.POSITION, primitive.attributes.COLOR_0]
+    attributes += [t["POSITION"] if isinstance(t, dict) else t.POSITION for t in primitive.targets]
+    for index in attributes:
+        accessor = doc.accessors[index]
+        offset = (doc.bufferViews[accessor.bufferView].byteOffset or 0) + (accessor.byteOffset or 0)
+        assert offset % 4 == 0
+        assert (sizes[accessor.componentType] * widths[accessor.type]) % 4 == 0
