@@ -25,6 +25,7 @@ nodes:
     inputs: {mesh: capture.mesh@latest, vertices: capture.vertices}
   out:
     type: CaptureWriter
-    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices}
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+             confidence: capture.confidence}
 outputs:
   vertices: capture.vertices

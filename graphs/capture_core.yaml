@@ -56,4 +56,5 @@ outputs:
   guess: guess.vertices
   feature_points: features.points
   lk_points: lk.points
+  confidence: lk.confidence
   pf_points: pf.points

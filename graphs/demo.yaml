@@ -25,7 +25,8 @@ nodes:
     inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, truth: src.truth}
   out:
     type: CaptureWriter
-    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices}
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+             vertex_error: metrics.vertex_error, confidence: capture.confidence}
   cartoon:
     type: CartoonTarget
     inputs: {frame: src.frame}

@@ -42,6 +42,7 @@ nodes:
     inputs: {frame: src.frame, rig: retarget.rig@latest, points: retarget.points, head: retarget.head}
   out:
     type: CaptureWriter
-    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices}
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+             confidence: capture.confidence}
 outputs:
   vertices3d: deform.vertices

@@ -2,12 +2,15 @@
 
 ``capture.npz`` holds ``vertices (T, V, 2) float32`` px (NaN on invalid
 frames), ``triangles (F, 3)``, ``feature_points (T, H, 2)``, ``valid (T,)``,
-``frame_index (T,)``, ``time_s (T,)`` and ``timestamp_us (T,)``. The CSV has
-one row per frame (``frame, time_s, valid, x0, y0, ...`` of the feature
-points, like OpenFace's). The MP4 is the input video with the mesh and the
-feature points drawn. Per-frame arrays are spilled to disk as the run goes
-and streamed into the ``.npz`` at the end, so memory does not grow with the
-clip.
+``frame_index (T,)``, ``time_s (T,)``, ``timestamp_us (T,)``,
+``reference_vertices (V, 2)`` and ``feature_index (H,)``; when
+connected, ``vertex_error (T, V)`` (px, against ground truth) and
+``feature_confidence (T, H)`` (the LK tracker's, 0..1). The CSV has one row
+per frame (``frame, time_s, valid, x0, y0, ...`` of the feature points, like
+OpenFace's). ``overlay.mp4`` is the input video with the mesh and the feature
+points drawn, ``source.mp4`` the input frames as they were (for the viewer).
+Per-frame arrays are spilled to disk as the run goes and streamed into the
+``.npz`` at the end, so memory does not grow with the clip.
 
 A frame is valid when the tracker produced vertices for it; frames without
 (lost face) are written as invalid, never filled in.
@@ -33,7 +36,8 @@ from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.markup import load_markup
 from nodes.spill import SpillArray, spill_folder, write_npz
-from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
+from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, Frame, Mesh
+from nodes.video_out import FrameWriter
 
 
 def draw_mesh(bgr: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
@@ -60,15 +64,23 @@ class CaptureWriter(Node):
         npz: str = Field("capture.npz", description="arrays file in the run folder")
         csv: str | None = Field("capture.csv", description="per-frame CSV (null: none)")
         video: str | None = Field("overlay.mp4", description="overlay video (null: none)")
+        source_video: str | None = Field("source.mp4", description="the input frames as a video (null: none)")
         markup: str = Field("capture44", description="markup of the feature points (CSV columns)")
 
     frame = Input(FRAME, description="every frame (frames without vertices are invalid)")
     mesh = Input(MESH, optional=True, description="the mesh (hold it with @latest)")
     vertices = Input(VERTICES, optional=True, description="tracked vertices, px")
+    vertex_error = Input(CONFIDENCE, optional=True, description="per-vertex error against ground truth, px")
+    confidence = Input(CONFIDENCE, optional=True, description="per-feature-point tracking confidence")
 
     def open(self) -> None:
-        self._vertices = SpillArray(spill_folder(self.run.out_dir), np.float32)
+        folder = spill_folder(self.run.out_dir)
+        self._vertices = SpillArray(folder, np.float32)
+        self._errors = SpillArray(folder, np.float32)
+        self._confidence = SpillArray(folder, np.float32)
+        self._source = FrameWriter(self.run, self.params.source_video)
         self._meta: list[tuple[int, float, int, bool]] = []
+        self._has_errors = self._has_confidence = False
         self._mesh: Mesh | None = None
         self._video: cv2.VideoWriter | None = None
         self._csv_file = None
@@ -80,10 +92,14 @@ class CaptureWriter(Node):
             self._csv.writerow(["frame", "time_s", "valid", *(f"{a}{i}" for i in range(n) for a in "xy")])
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
-                vertices: np.ndarray | None = None) -> None:
+                vertices: np.ndarray | None = None, vertex_error: np.ndarray | None = None,
+                confidence: np.ndarray | None = None) -> None:
+        self._source.write(frame.bgr, frame.index, frame.fps)
         if mesh is not None and self._mesh is None:
             for _ in range(len(self._meta)):
                 self._vertices.append(np.full((mesh.n_vertices, 2), np.nan, np.float32))
+                self._errors.append(np.full(mesh.n_vertices, np.nan, np.float32))
+                self._confidence.append(np.full(len(mesh.feature_index), np.nan, np.float32))
         if mesh is not None:
             if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
                 raise UserError(f"the mesh changed from {self._mesh.n_vertices} to {mesh.n_vertices} "
@@ -91,8 +107,14 @@ class CaptureWriter(Node):
             self._mesh = mesh
         valid = vertices is not None and mesh is not None
         if self._mesh is not None:
-            self._vertices.append(vertices if valid else np.full((self._mesh.n_vertices, 2), np.nan,
-                                                                 np.float32))
+            n, h = self._mesh.n_vertices, len(self._mesh.feature_index)
+            self._vertices.append(vertices if valid else np.full((n, 2), np.nan, np.float32))
+            self._errors.append(vertex_error if valid and vertex_error is not None
+                                else np.full(n, np.nan, np.float32))
+            self._confidence.append(confidence if valid and confidence is not None
+                                    else np.full(h, np.nan, np.float32))
+            self._has_errors |= valid and vertex_error is not None
+            self._has_confidence |= valid and confidence is not None
         self._meta.append((frame.index, frame.time_s, timestamp, bool(valid)))
         features = vertices[self._mesh.feature_index] if valid else None
         if self._csv is not None:
@@ -118,6 +140,7 @@ class CaptureWriter(Node):
         try:
             if self._video is not None:
                 self._video.release()
+            self._source.close()
             if self._csv_file is not None:
                 self._csv_file.close()
             if self._meta:
@@ -127,11 +150,17 @@ class CaptureWriter(Node):
                                           "time_s": meta[:, 1], "timestamp_us": meta[:, 2].astype(np.int64)}
                 spilled = {}
                 if self._mesh is not None:
-                    arrays.update(triangles=self._mesh.triangles, reference_vertices=self._mesh.vertices)
+                    arrays.update(triangles=self._mesh.triangles, reference_vertices=self._mesh.vertices,
+                                  feature_index=self._mesh.feature_index)
                     spilled = {"vertices": (self._vertices, None),
                                "feature_points": (self._vertices, self._mesh.feature_index)}
+                    if self._has_errors:
+                        spilled["vertex_error"] = (self._errors, None)
+                    if self._has_confidence:
+                        spilled["feature_confidence"] = (self._confidence, None)
                 write_npz(self.run.output_path(self.params.npz), arrays, spilled)
                 self.run.report.append(f"capture: {int(valid.sum())} of {len(valid)} frames valid")
         finally:
-            self._vertices.close()
+            for spill in (self._vertices, self._errors, self._confidence):
+                spill.close()
             self._vertices = None
