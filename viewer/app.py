@@ -95,8 +95,7 @@ class Player:
     def _picked(self, point: Any) -> None:
         vertex = self.scene.pick_nearest(point)
         if vertex is not None and self.scene.chart is not None:
-            self.scene.chart.pick(vertex)
-            self.scene.chart.show(self.scene.frame)
+            self.scene.pick(vertex)
             self.scene.plotter.render()
 
     def _tick(self, _step: int) -> None:

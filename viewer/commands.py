@@ -68,7 +68,9 @@ def _view(args: argparse.Namespace) -> int:
     if args.frame < 0 or args.frame >= run.frames:
         raise UserError(f"--frame {args.frame}: the run has frames 0..{run.frames - 1}")
     pv = pyvista(headless)
-    scene = Scene(pv, run, headless, args.scalars, args.vertex, _panel_size(args.panel_size))
+    smooth = args.movie is None
+    size = _panel_size(args.panel_size)
+    scene = Scene(pv, run, headless, args.scalars, args.vertex, size, 4 if smooth else 0)
     try:
         if args.screenshot is not None:
             scene.show(args.frame)

@@ -119,9 +119,14 @@ class CapturePanel(ImagePanel):
             self.points, color=POINTS, point_size=6, render_points_as_spheres=True, lighting=False
         )
         self.status = plotter.add_text("", position="lower_left", font_size=9, color="black")
+        self.picked = 0
+        self.marker = pv.PolyData(_plane_points(np.nan_to_num(first[:1]), 3.0))
+        self.marker_actor = plotter.add_mesh(
+            self.marker, color=(1.0, 0.85, 0.0), point_size=12, render_points_as_spheres=True, lighting=False
+        )
         self.layers = {
             "edges": [self.edges],
-            "points": [self.point_actor],
+            "points": [self.point_actor, self.marker_actor],
             "texture": [self.texture_actor],
             "surface": [self.surface] if self.surface is not None else [],
         }
@@ -132,6 +137,7 @@ class CapturePanel(ImagePanel):
         if valid:
             self.mesh.points = _plane_points(self.vertices[t], 1.0)
             self.points.points = _plane_points(self.vertices[t][self.features], 2.0)
+            self.marker.points = _plane_points(self.vertices[t][self.picked : self.picked + 1], 3.0)
             if self.values is not None:
                 name = self.mesh.point_data.active_scalars_name
                 self.mesh.point_data[name] = np.nan_to_num(self.values[t], nan=0.0)
@@ -271,6 +277,9 @@ class Scene:
         The vertex whose trajectory the chart shows (default: the nose tip feature point).
     panel_size : (int, int)
         Width and height of one panel, px.
+    multi_samples : int
+        Anti-aliasing samples (0: none). Software OpenGL (no GPU) renders about
+        twice as fast without, which is what ``--movie`` uses.
     """
 
     def __init__(
@@ -281,6 +290,7 @@ class Scene:
         scalars: str | None = None,
         vertex: int | None = None,
         panel_size: tuple[int, int] = (480, 400),
+        multi_samples: int = 4,
     ):
         self.pv, self.run = pv, run
         kinds = []
@@ -306,6 +316,7 @@ class Scene:
         else:
             kwargs.update(shape=(1, n), window_size=[width * n, height])
         self.plotter = pv.Plotter(**kwargs)
+        self.plotter.ren_win.SetMultiSamples(multi_samples)
         self.plotter.set_background("white")
         self.panels: list[Any] = []
         for i, kind in enumerate(kinds):
@@ -329,6 +340,7 @@ class Scene:
             features = run.capture.get("feature_index")
             default = int(features[30]) if features is not None and len(features) > 30 else 0
             self.chart = TrajectoryChart(pv, self.plotter, run, default if vertex is None else vertex)
+            self.panels[0].picked = self.chart.vertex
         self.frame = 0
         self.hidden: set[str] = set()
         self.show(0)
@@ -364,6 +376,14 @@ class Scene:
 
     def screenshot(self, path: str) -> None:
         cv2.imwrite(str(path), self.image())
+
+    def pick(self, vertex: int) -> None:
+        """Follow capture vertex ``vertex``: its trajectory in the chart, a marker on the mesh."""
+        if self.chart is None:
+            return
+        self.chart.pick(vertex)
+        self.panels[0].picked = self.chart.vertex
+        self.show(self.frame)
 
     def pick_nearest(self, point: np.ndarray) -> int | None:
         """The capture vertex nearest to a picked scene point (capture panel coordinates), if any."""

@@ -36,7 +36,8 @@ def test_demo_runs_and_writes_capture_outputs(tmp_path):
     assert len(rows) == 21 and rows[0].startswith("frame,time_s,valid,x0,y0")
     video = cv2.VideoCapture(str(tmp_path / "overlay.mp4"))
     assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 20
-    assert cap["vertex_error"].shape == cap["vertices"].shape[:2] and cap["feature_confidence"].shape == (20, 44)
+    assert cap["vertex_error"].shape == cap["vertices"].shape[:2]
+    assert cap["feature_confidence"].shape == (20, 44)
     np.testing.assert_array_equal(cap["vertices"][:, cap["feature_index"]], cap["feature_points"])
     assert int(cv2.VideoCapture(str(tmp_path / "source.mp4")).get(cv2.CAP_PROP_FRAME_COUNT)) == 20
     metrics = json.loads((tmp_path / "metrics.json").read_text())

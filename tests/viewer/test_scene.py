@@ -52,8 +52,8 @@ def test_picking_moves_the_trajectory_chart_to_the_nearest_vertex(scene):
     xy = scene.run.capture["vertices"][0][17]
     assert scene.pick_nearest(np.array([xy[0] + 0.3, -xy[1], 1.0])) == 17
     before = scene.image()
-    scene.chart.pick(17)
-    scene.chart.show(0)
+    scene.pick(17)
+    assert scene.chart.vertex == 17 and scene.panels[0].picked == 17
     assert _changed(before, scene.image()) > 0.0005
 
 
