@@ -1,0 +1,1 @@
+"""Stereo capture (SPEC §3): calibration, epipolar matching, triangulation, a synthetic stereo rig."""
