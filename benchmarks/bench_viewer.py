@@ -49,15 +49,28 @@ def write_run(folder: Path, frames: int) -> None:
     vertices = (mesh.vertices[None] + wobble).astype(np.float32)
     rng = np.random.default_rng(0)
     np.savez_compressed(
-        folder / "capture.npz", vertices=vertices, triangles=mesh.triangles, feature_index=mesh.feature_index,
-        feature_points=vertices[:, mesh.feature_index], valid=np.ones(frames, bool),
-        frame_index=np.arange(frames), time_s=np.arange(frames) / 30.0,
-        vertex_error=np.abs(rng.normal(0, 0.1, vertices.shape[:2])).astype(np.float32))
+        folder / "capture.npz",
+        vertices=vertices,
+        triangles=mesh.triangles,
+        feature_index=mesh.feature_index,
+        feature_points=vertices[:, mesh.feature_index],
+        valid=np.ones(frames, bool),
+        frame_index=np.arange(frames),
+        time_s=np.arange(frames) / 30.0,
+        vertex_error=np.abs(rng.normal(0, 0.1, vertices.shape[:2])).astype(np.float32),
+    )
     head, triangles, _, colours = stylised_head(5000)
     moved = head[None] + 2.0 * np.sin(np.arange(frames) / 20.0)[:, None, None] * (head[None] / 70.0)
-    np.savez_compressed(folder / "target3d.npz", vertices=moved.astype(np.float32), rest=head,
-                        triangles=triangles, colours=colours, valid=np.ones(frames, bool),
-                        frame_index=np.arange(frames), time_s=np.arange(frames) / 30.0)
+    np.savez_compressed(
+        folder / "target3d.npz",
+        vertices=moved.astype(np.float32),
+        rest=head,
+        triangles=triangles,
+        colours=colours,
+        valid=np.ones(frames, bool),
+        frame_index=np.arange(frames),
+        time_s=np.arange(frames) / 30.0,
+    )
     photo = cv2.resize(astronaut()[:, :, ::-1], (640, 480))
     cartoon, _ = cartoon_face(512)
     for name, base, size in (("source.mp4", photo, (640, 480)), ("cartoon.mp4", cartoon, (512, 512))):
@@ -104,10 +117,12 @@ def per_frame(folder: Path, frames: int, multi_samples: int) -> dict:
             c = time.perf_counter()
             update.append(1000 * (b - a))
             render.append(1000 * (c - b))
-        out[mode] = {"update_median_ms": float(np.median(update)),
-                     "update_p95_ms": float(np.percentile(update, 95)),
-                     "render_median_ms": float(np.median(render)),
-                     "render_p95_ms": float(np.percentile(render, 95))}
+        out[mode] = {
+            "update_median_ms": float(np.median(update)),
+            "update_p95_ms": float(np.percentile(update, 95)),
+            "render_median_ms": float(np.median(render)),
+            "render_p95_ms": float(np.percentile(render, 95)),
+        }
     scene.close()
     run.close()
     return out
@@ -122,20 +137,33 @@ def main() -> None:
         folder = Path(tmp)
         write_run(folder, args.frames)
         command = [sys.executable, "-c", OPEN, str(folder)]
-        opened = [json.loads(subprocess.run(command, capture_output=True, text=True, check=True).stdout
-                             .strip().splitlines()[-1]) for _ in range(3)]
-        results = {"frames": args.frames,
-                   "open_s": {k: float(np.median([o[k] for o in opened])) for k in opened[0]},
-                   "msaa4": per_frame(folder, args.frames, 4), "no_msaa": per_frame(folder, args.frames, 0)}
+        opened = [
+            json.loads(
+                subprocess.run(command, capture_output=True, text=True, check=True)
+                .stdout.strip()
+                .splitlines()[-1]
+            )
+            for _ in range(3)
+        ]
+        results = {
+            "frames": args.frames,
+            "open_s": {k: float(np.median([o[k] for o in opened])) for k in opened[0]},
+            "msaa4": per_frame(folder, args.frames, 4),
+            "no_msaa": per_frame(folder, args.frames, 0),
+        }
     o = results["open_s"]
-    print(f"open a {args.frames}-frame run: {o['open_s']:.2f} s (load {o['load_s']:.2f} s, scene and first "
-          f"image {o['scene_and_first_image_s']:.2f} s; median of 3 fresh processes)")
+    print(
+        f"open a {args.frames}-frame run: {o['open_s']:.2f} s (load {o['load_s']:.2f} s, scene and first "
+        f"image {o['scene_and_first_image_s']:.2f} s; median of 3 fresh processes)"
+    )
     for aa in ("msaa4", "no_msaa"):
         for mode in ("play", "scrub"):
             r = results[aa][mode]
-            print(f"{aa:7} {mode:5}: viewer update {r['update_median_ms']:.1f} ms "
-                  f"(p95 {r['update_p95_ms']:.1f}), "
-                  f"render {r['render_median_ms']:.1f} ms (p95 {r['render_p95_ms']:.1f}) per frame")
+            print(
+                f"{aa:7} {mode:5}: viewer update {r['update_median_ms']:.1f} ms "
+                f"(p95 {r['update_p95_ms']:.1f}), "
+                f"render {r['render_median_ms']:.1f} ms (p95 {r['render_p95_ms']:.1f}) per frame"
+            )
     write_results(args.json, results)
 
 

@@ -5,7 +5,10 @@ frames), ``triangles (F, 3)``, ``feature_points (T, H, 2)``, ``valid (T,)``,
 ``frame_index (T,)``, ``time_s (T,)``, ``timestamp_us (T,)``,
 ``reference_vertices (V, 2)`` and ``feature_index (H,)``; when
 connected, ``vertex_error (T, V)`` (px, against ground truth) and
-``feature_confidence (T, H)`` (the LK tracker's, 0..1). The CSV has one row
+``feature_confidence (T, H)`` (the LK tracker's, 0..1); for a stereo capture
+``vertices3d (T, V, 3) float32`` (mm, left camera frame) and
+``reprojection_error (T, V)`` (px), and a PLY of the 3D mesh per frame
+(``capture3d/frame_00000.ply``). The CSV has one row
 per frame (``frame, time_s, valid, x0, y0, ...`` of the feature points, like
 OpenFace's). ``overlay.mp4`` is the input video with the mesh and the feature
 points drawn, ``source.mp4`` the input frames as they were (for the viewer).
@@ -33,8 +36,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
-from nodeflow.ports import Input
+from nodeflow.ports import Array, Input
 from nodes.markup import load_markup
+from nodes.retarget.mesh_io import write_ply
 from nodes.spill import SpillArray, spill_folder, write_npz
 from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, Frame, Mesh
 from nodes.video_out import FrameWriter
@@ -65,6 +69,7 @@ class CaptureWriter(Node):
         csv: str | None = Field("capture.csv", description="per-frame CSV (null: none)")
         video: str | None = Field("overlay.mp4", description="overlay video (null: none)")
         source_video: str | None = Field("source.mp4", description="the input frames as a video (null: none)")
+        mesh3d: str | None = Field("capture3d", description="folder of per-frame 3D PLYs (null: none)")
         markup: str = Field("capture44", description="markup of the feature points (CSV columns)")
 
     frame = Input(FRAME, description="every frame (frames without vertices are invalid)")
@@ -72,12 +77,17 @@ class CaptureWriter(Node):
     vertices = Input(VERTICES, optional=True, description="tracked vertices, px")
     vertex_error = Input(CONFIDENCE, optional=True, description="per-vertex error against ground truth, px")
     confidence = Input(CONFIDENCE, optional=True, description="per-feature-point tracking confidence")
+    vertices3d = Input(Array(("V", 3), "float32"), optional=True, description="triangulated vertices, mm")
+    reprojection_error = Input(CONFIDENCE, optional=True, description="per-vertex reprojection error, px")
 
     def open(self) -> None:
         folder = spill_folder(self.run.out_dir)
         self._vertices = SpillArray(folder, np.float32)
         self._errors = SpillArray(folder, np.float32)
         self._confidence = SpillArray(folder, np.float32)
+        self._points3d = SpillArray(folder, np.float32)
+        self._reprojection = SpillArray(folder, np.float32)
+        self._has_3d = False
         self._source = FrameWriter(self.run, self.params.source_video)
         self._meta: list[tuple[int, float, int, bool]] = []
         self._has_errors = self._has_confidence = False
@@ -93,13 +103,16 @@ class CaptureWriter(Node):
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
                 vertices: np.ndarray | None = None, vertex_error: np.ndarray | None = None,
-                confidence: np.ndarray | None = None) -> None:
+                confidence: np.ndarray | None = None, vertices3d: np.ndarray | None = None,
+                reprojection_error: np.ndarray | None = None) -> None:
         self._source.write(frame.bgr, frame.index, frame.fps)
         if mesh is not None and self._mesh is None:
             for _ in range(len(self._meta)):
                 self._vertices.append(np.full((mesh.n_vertices, 2), np.nan, np.float32))
                 self._errors.append(np.full(mesh.n_vertices, np.nan, np.float32))
                 self._confidence.append(np.full(len(mesh.feature_index), np.nan, np.float32))
+                self._points3d.append(np.full((mesh.n_vertices, 3), np.nan, np.float32))
+                self._reprojection.append(np.full(mesh.n_vertices, np.nan, np.float32))
         if mesh is not None:
             if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
                 raise UserError(f"the mesh changed from {self._mesh.n_vertices} to {mesh.n_vertices} "
@@ -113,6 +126,14 @@ class CaptureWriter(Node):
                                 else np.full(n, np.nan, np.float32))
             self._confidence.append(confidence if valid and confidence is not None
                                     else np.full(h, np.nan, np.float32))
+            stereo = valid and vertices3d is not None
+            self._points3d.append(vertices3d if stereo else np.full((n, 3), np.nan, np.float32))
+            self._reprojection.append(reprojection_error if stereo and reprojection_error is not None
+                                      else np.full(n, np.nan, np.float32))
+            self._has_3d |= stereo
+            if stereo and self.params.mesh3d:
+                path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
+                write_ply(path, vertices3d, self._mesh.triangles, None)
             self._has_errors |= valid and vertex_error is not None
             self._has_confidence |= valid and confidence is not None
         self._meta.append((frame.index, frame.time_s, timestamp, bool(valid)))
@@ -158,9 +179,12 @@ class CaptureWriter(Node):
                         spilled["vertex_error"] = (self._errors, None)
                     if self._has_confidence:
                         spilled["feature_confidence"] = (self._confidence, None)
+                    if self._has_3d:
+                        spilled["vertices3d"] = (self._points3d, None)
+                        spilled["reprojection_error"] = (self._reprojection, None)
                 write_npz(self.run.output_path(self.params.npz), arrays, spilled)
                 self.run.report.append(f"capture: {int(valid.sum())} of {len(valid)} frames valid")
         finally:
-            for spill in (self._vertices, self._errors, self._confidence):
+            for spill in (self._vertices, self._errors, self._confidence, self._points3d, self._reprojection):
                 spill.close()
             self._vertices = None

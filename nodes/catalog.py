@@ -15,18 +15,21 @@ from nodes.lm_mesh_tracker import LMMeshTracker
 from nodes.markup_select import MarkupSelect
 from nodes.mesh_writer import Mesh3DWriter
 from nodes.metrics import Metrics
+from nodes.metrics3d import Metrics3D
 from nodes.particle_filter import ParticleFilter
 from nodes.rbf_retarget import RBFRetarget
 from nodes.render2d import Render2D
 from nodes.render3d import Render3D
 from nodes.retarget_writer import RetargetWriter
 from nodes.side_by_side import SideBySide
+from nodes.stereo_nodes import StereoMatch, Triangulate
 from nodes.synthetic_face import SyntheticFace
+from nodes.synthetic_stereo import SyntheticStereo
 from nodes.tracking_monitor import TrackingMonitor
 
 __nodeflow_nodes__ = [
     CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,
     ParticleFilter, LaplacianInit, LMMeshTracker, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
     CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
-    Mesh3DWriter, SideBySide,
+    Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
 ]

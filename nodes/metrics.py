@@ -143,7 +143,7 @@ class Metrics(Node):
         self._all.add(error)
         self._feat.add(error[mesh.feature_index])
         self._far.add(error[self._far_mask])
-        self._per_frame.append(float(np.median(error)))
+        self._per_frame.append(float(np.nanmedian(error)) if np.isfinite(error).any() else float("nan"))
         return {"vertex_error": error}
 
     def summary(self) -> dict[str, Any]:

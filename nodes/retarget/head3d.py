@@ -110,8 +110,18 @@ def vertex_colours(xy: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
     return np.rint(colours).astype(np.uint8)
 
 
-def stylised_head(vertices: int = 5000) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def stylised_head(vertices: int = 5000, margin_mm: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                        np.ndarray]:
     """The default 3D target.
+
+    Parameters
+    ----------
+    vertices : int
+        About how many vertices.
+    margin_mm : float
+        How far the surface reaches beyond the jaw line and forehead arc (0: the
+        jaw landmarks are on the border; a synthetic camera wants a margin, as a
+        real face goes on beyond its jaw line).
 
     Returns
     -------
@@ -122,10 +132,18 @@ def stylised_head(vertices: int = 5000) -> tuple[np.ndarray, np.ndarray, np.ndar
     """
     marks = landmarks_mm()
     outline = face_outline(marks)
-    points = np.vstack([marks, outline[17:]])
-    ring = np.r_[np.arange(17), np.arange(68, len(points))]
+    if margin_mm > 0:
+        centre = outline.mean(axis=0)
+        radial = outline - centre
+        border = outline + margin_mm * radial / np.linalg.norm(radial, axis=1, keepdims=True)
+        points = np.vstack([marks, outline[17:], border])
+        ring = np.arange(68 + len(outline) - 17, len(points))
+    else:
+        border = outline
+        points = np.vstack([marks, outline[17:]])
+        ring = np.r_[np.arange(17), np.arange(68, len(points))]
     segments = np.column_stack([ring, np.roll(ring, -1)])
-    x, y = outline[:, 0], outline[:, 1]
+    x, y = border[:, 0], border[:, 1]
     area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
     mesh = triangle.triangulate({"vertices": points, "segments": segments},
                                 f"pq28a{area / (1.3 * vertices):.6f}Q")

@@ -21,6 +21,9 @@ def test_shipped_graphs_validate(tmp_path):
     load_graph(GRAPHS / "capture2d.yaml", inputs={"video": "clip.mp4", "points": str(pts)})
     load_graph(GRAPHS / "capture2d.yaml", inputs={"video": "clip.mp4"})
     load_graph(GRAPHS / "example.yaml")
+    load_graph(GRAPHS / "demo_stereo.yaml")
+    load_graph(GRAPHS / "retarget2d.yaml", inputs={"video": "clip.mp4"})
+    load_graph(GRAPHS / "retarget3d.yaml", inputs={"video": "clip.mp4"})
 
 
 def test_demo_runs_and_writes_capture_outputs(tmp_path):

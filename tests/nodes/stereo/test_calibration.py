@@ -37,8 +37,19 @@ def board_pairs(tmp_path_factory):
 
 def test_calibrating_rendered_pairs_recovers_the_baseline(board_pairs, tmp_path, capsys):
     out = tmp_path / "calibration.yaml"
-    code = main(["calibrate", str(board_pairs / "left_*.png"), str(board_pairs / "right_*.png"),
-                 "--board", "9x6", "--square", "25", "-o", str(out)])
+    code = main(
+        [
+            "calibrate",
+            str(board_pairs / "left_*.png"),
+            str(board_pairs / "right_*.png"),
+            "--board",
+            "9x6",
+            "--square",
+            "25",
+            "-o",
+            str(out),
+        ]
+    )
     printed = capsys.readouterr().out
     assert code == 0 and "12 pairs used, 1 skipped" in printed and "left_99.png" in printed
     calibration = StereoCalibration.load(out)
@@ -72,8 +83,15 @@ def test_malformed_calibration_files_are_refused_clearly(tmp_path):
     with pytest.raises(UserError, match="'D1' is missing"):
         StereoCalibration.load(tmp_path / "partial.yaml")
     fs = cv2.FileStorage(str(tmp_path / "bad_r.yaml"), cv2.FILE_STORAGE_WRITE)
-    for name, value in (("K1", K), ("D1", np.zeros(5)), ("K2", K), ("D2", np.zeros(5)), ("R", 2 * np.eye(3)),
-                        ("T", RIG_T), ("image_size", np.array([[640, 480]]))):
+    for name, value in (
+        ("K1", K),
+        ("D1", np.zeros(5)),
+        ("K2", K),
+        ("D2", np.zeros(5)),
+        ("R", 2 * np.eye(3)),
+        ("T", RIG_T),
+        ("image_size", np.array([[640, 480]])),
+    ):
         fs.write(name, value)
     fs.release()
     with pytest.raises(UserError, match="not a rotation"):
@@ -84,6 +102,13 @@ def test_too_few_boards_is_a_clear_error(tmp_path, capsys):
     for k in range(3):
         for side in ("left", "right"):
             cv2.imwrite(str(tmp_path / f"{side}_{k}.png"), np.full((120, 160), 100, np.uint8))
-    code = main(["calibrate", str(tmp_path / "left_*.png"), str(tmp_path / "right_*.png"), "-o",
-                 str(tmp_path / "c.yaml")])
+    code = main(
+        [
+            "calibrate",
+            str(tmp_path / "left_*.png"),
+            str(tmp_path / "right_*.png"),
+            "-o",
+            str(tmp_path / "c.yaml"),
+        ]
+    )
     assert code != 0 and "only 0 pairs" in capsys.readouterr().err

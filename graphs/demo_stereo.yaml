@@ -1,0 +1,45 @@
+# Stereo capture with exact 3D ground truth: SyntheticStereo renders a textured
+# face (expression + head motion) from two calibrated cameras; the left view is
+# captured by the monocular chain, its mesh found in the right view along the
+# epipolar lines (StereoMatch) and tracked there too; every vertex is
+# triangulated every frame. Writes capture.npz (with vertices3d and
+# reprojection_error), capture3d/*.ply, calibration.yaml, metrics.json (left
+# view, px) and metrics3d.json (3D, mm).
+#   nodeflow run graphs/demo_stereo.yaml -o runs/stereo
+name: demo_stereo
+description: SyntheticStereo -> capture in both views -> Triangulate -> 3D metrics
+inputs:
+  frames: {default: 120, description: clip length}
+  model: {default: default, description: "'default' (stylised head) or a Surrey Face Model .npz"}
+nodes:
+  src:
+    type: SyntheticStereo
+    params: {frames: "${frames}", model: "${model}"}
+  init:
+    type: MarkupSelect
+    inputs: {landmarks: src.first_landmarks}
+  left:
+    include: capture_core.yaml
+    inputs: {frame: src.frame, init: init.points}
+  match:
+    type: StereoMatch
+    inputs: {frame: src.frame, right: src.right, mesh: left.mesh@latest, camera: src.calibration@latest}
+  right:
+    include: capture_view.yaml
+    inputs: {frame: src.right, mesh: match.right_mesh, init: match.points}
+  tri:
+    type: Triangulate
+    inputs: {left: left.vertices, right: right.vertices, camera: src.calibration@latest}
+  metrics:
+    type: Metrics
+    inputs: {mesh: left.mesh@latest, vertices: left.vertices, truth: src.truth}
+  metrics3d:
+    type: Metrics3D
+    inputs: {mesh: left.mesh@latest, vertices3d: tri.vertices3d, reprojection_error: tri.reprojection_error,
+             truth: src.truth}
+  out:
+    type: CaptureWriter
+    inputs: {frame: src.frame, mesh: left.mesh@latest, vertices: left.vertices, confidence: left.confidence,
+             vertices3d: tri.vertices3d, reprojection_error: tri.reprojection_error}
+outputs:
+  vertices3d: tri.vertices3d

@@ -1,0 +1,124 @@
+"""SyntheticStereo: a stereo clip with exact 3D ground truth — a textured face, two calibrated cameras.
+
+See :mod:`nodes.stereo.synthetic`. Defaults follow the accuracy target's
+rig: 640x480, focal length 800 px, the face 600 mm away, an 80 mm baseline.
+The face is the generated stylised head (``model: default``) or the Surrey
+Face Model (``model: PATH/sfm_3448.npz``), textured with a face photo
+mapped through its landmarks. The right camera has a lower gain and an
+offset, both views drift in exposure and carry noise. The calibration is
+emitted with the first frame and written to the run folder in the same
+OpenCV YAML as ``nodeflow calibrate`` writes.
+
+YAML::
+
+    src:
+      type: SyntheticStereo
+      params: {frames: 120, model: default}
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from nodeflow.node import Source
+from nodeflow.ports import Array, Output, Value
+from nodes.stereo.calibration import StereoCalibration
+from nodes.stereo.render import project
+from nodes.stereo.synthetic import (
+    StereoMotion,
+    StereoScene,
+    StereoTruth,
+    default_face,
+    rig_calibration,
+    surrey_face,
+)
+from nodes.synthetic_face import load_face
+from nodes.types import FRAME, Frame
+
+CALIBRATION = Value(StereoCalibration)
+
+
+class SyntheticStereo(Source):
+    """Two views of a textured 3D face with known expression and head motion, and its exact 3D truth."""
+
+    cacheable = False
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        model: str = Field("default", description="'default' (stylised head) or a Surrey Face Model .npz")
+        image: str = Field("astronaut", description="face photo for the texture ('astronaut' or a path)")
+        landmarks: str | None = Field(None, description="the photo's iBUG-68 landmarks (default: beside it)")
+        frames: int = Field(120, ge=1, description="clip length, frames")
+        width: int = Field(640, ge=64, description="frame width, px")
+        height: int = Field(480, ge=64, description="frame height, px")
+        focal: float = Field(800.0, gt=0, description="focal length, px")
+        distance: float = Field(600.0, gt=100, description="camera to face centre, mm")
+        baseline: float = Field(80.0, gt=0, description="distance between the cameras, mm")
+        fps: float = Field(30.0, gt=0, description="frame rate, frames/s")
+        expression: float = Field(1.0, ge=0, description="expression amplitude multiplier")
+        head_deg: float = Field(4.0, ge=0, description="head rotation amplitude, degrees")
+        head_mm: float = Field(8.0, ge=0, description="head translation amplitude, mm")
+        right_gain: float = Field(0.85, gt=0, description="right camera's gain relative to the left")
+        right_offset: float = Field(10.0, description="right camera's offset, gray levels")
+        exposure_drift: float = Field(0.06, ge=0, le=0.5, description="relative gain swing over the clip")
+        noise: float = Field(1.0, ge=0, description="Gaussian noise sigma, gray levels")
+        seed: int = Field(0, description="noise seed")
+        calibration_file: str | None = Field(
+            "calibration.yaml", description="where to write the rig (null: no)"
+        )
+
+    frame = Output(FRAME, "the left view")
+    right = Output(FRAME, "the right view")
+    truth = Output(Value(StereoTruth), "maps frame-0 left-view points to this frame (3D, both views)")
+    first_landmarks = Output(Array((68, 2), "float32"), "true left-view landmarks, first frame only")
+    calibration = Output(CALIBRATION, "the rig, first frame only")
+
+    def open(self) -> None:
+        p = self.params
+        photo, photo_landmarks = load_face(p.image, p.landmarks)
+        face = (
+            default_face(photo, photo_landmarks)
+            if p.model == "default"
+            else surrey_face(p.model, photo, photo_landmarks)
+        )
+        self.rig = rig_calibration(p.width, p.height, p.focal, p.baseline)
+        motion = StereoMotion(p.frames, p.expression, p.head_deg, p.head_mm)
+        self.scene = StereoScene(face, motion, self.rig, p.distance)
+        if p.calibration_file and self.run.out_dir is not None:
+            self.rig.save(self.run.output_path(p.calibration_file))
+
+    def length(self) -> int:
+        return self.params.frames
+
+    def _expose(self, image: np.ndarray, gain: float, offset: float, rng: np.random.Generator) -> np.ndarray:
+        out = image * gain + offset
+        if self.params.noise > 0:
+            out += self.params.noise * rng.standard_normal(out.shape, dtype=np.float32)
+        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+    def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
+        p = self.params
+        rng = np.random.default_rng(p.seed)
+        anchor = None
+        for t in range(p.frames):
+            left, right, fragments = self.scene.render(t)
+            anchor = fragments if anchor is None else anchor
+            swing = 1.0 + p.exposure_drift * np.sin(2 * np.pi * t / max(p.frames - 1, 1))
+            swing_right = 1.0 + p.exposure_drift * np.cos(2 * np.pi * 0.7 * t / max(p.frames - 1, 1))
+            time_s = t / p.fps
+            out: dict[str, Any] = {
+                "frame": Frame(t, time_s, self._expose(left, swing, 0.0, rng), p.fps),
+                "right": Frame(
+                    t, time_s, self._expose(right, p.right_gain * swing_right, p.right_offset, rng), p.fps
+                ),
+                "truth": StereoTruth(self.scene, anchor, t),
+            }
+            if t == 0:
+                marks = self.scene.camera_vertices(0)[self.scene.face.landmark_vertex]
+                out["first_landmarks"] = project(self.rig.K1, marks).astype(np.float32)
+                out["calibration"] = self.rig
+            yield round(time_s * 1e6), out

@@ -1,0 +1,52 @@
+"""SyntheticStereo: truth agreeing with its pictures, its rig written as calibration, unequal cameras."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nodeflow.node import RunContext
+from nodes.stereo.calibration import StereoCalibration
+from nodes.stereo.render import project
+from nodes.synthetic_stereo import SyntheticStereo
+
+
+def _packets(tmp_path, **params):
+    source = SyntheticStereo("src", SyntheticStereo.Params(**params), run=RunContext(out_dir=tmp_path))
+    source.open()
+    return source, [p for _, p in source.packets()]
+
+
+def test_the_truth_agrees_with_both_views_and_the_rig_is_written(tmp_path):
+    source, packets = _packets(tmp_path, frames=6, noise=0.0)
+    calibration = StereoCalibration.load(tmp_path / "calibration.yaml")
+    assert calibration.baseline_mm == 80.0 and calibration.image_size == (640, 480)
+    first = packets[0]
+    landmarks = first["first_landmarks"].astype(np.float64)
+    truth0 = first["truth"]
+    np.testing.assert_allclose(truth0.map(landmarks), landmarks, atol=1e-6)
+    later = packets[5]["truth"]
+    moved3d = later.map3d(landmarks)
+    vertices = source.scene.camera_vertices(5)[source.scene.face.landmark_vertex]
+    np.testing.assert_allclose(moved3d, vertices, atol=1e-4)
+    np.testing.assert_allclose(
+        later.map_right(landmarks),
+        project(calibration.K2, vertices @ calibration.R.T + calibration.T),
+        atol=1e-4,
+    )
+    assert 560 < np.median(moved3d[:, 2]) < 640
+
+
+def test_the_right_camera_is_darker_and_the_views_differ_by_disparity(tmp_path):
+    _, packets = _packets(tmp_path, frames=2)
+    left, right = packets[0]["frame"].gray, packets[0]["right"].gray
+    assert float(right.std()) < 0.95 * float(left.std())
+    assert not np.array_equal(left, right)
+
+
+def test_the_surrey_face_model_can_be_the_face(tmp_path, shared_data):
+    model = shared_data / "models3d" / "sfm" / "sfm_3448.npz"
+    source, packets = _packets(tmp_path, frames=3, model=str(model))
+    assert len(source.scene.face.names) == 6
+    assert packets[0]["frame"].gray.std() > 20
+    face = packets[0]["truth"].map3d(packets[0]["first_landmarks"].astype(np.float64)[[30, 36, 45]])
+    assert np.isfinite(face).all()
