@@ -4,8 +4,9 @@
 pattern of images (``frames/*.png``, sorted by name) or ``camera:N`` for
 OpenCV device ``N`` (a live source: frames arrive at the camera's pace and
 the flow limiter drops what the graph cannot keep up with). With ``right``
-the source is a synchronised pair, frames paired by index; streams of
-different lengths are an error naming both.
+the source is a synchronised pair, frames paired by index and checked by
+time; streams of different lengths or frame rates, or whose timestamps
+drift more than half a frame apart, are an error naming both.
 
 Each frame is decoded once; its gray image and gradients are computed once,
 on first use, and shared by every node (:class:`nodes.types.Frame`).
@@ -152,5 +153,11 @@ class CameraPair(Source):
             if a is None or b is None:
                 raise UserError(f"stereo streams cannot be paired: {p.path} and {p.right} have "
                                 f"different lengths (paired {i} frames)")
-            (t, bgr, fps), (_, bgr_r, _) = a, b
+            (t, bgr, fps), (t_r, bgr_r, fps_r) = a, b
+            if abs(fps - fps_r) > 0.01 * fps:
+                raise UserError(f"stereo streams cannot be paired: {p.path} runs at {fps:g} frames/s but "
+                                f"{p.right} at {fps_r:g}")
+            if abs(t - t_r) > 0.5 / fps:
+                raise UserError(f"stereo streams cannot be paired: at frame {i} {p.path} is at {t:.3f} s but "
+                                f"{p.right} at {t_r:.3f} s (more than half a frame apart)")
             yield round(t * 1e6), {"frame": Frame(i, t, bgr, fps), "right": Frame(i, t, bgr_r, fps)}

@@ -58,3 +58,15 @@ def test_stereo_pairs_and_length_mismatch(tmp_path):
     assert set(first) == {"frame", "right"}
     with pytest.raises(UserError, match="different lengths"):
         list(packets)
+
+
+def test_stereo_videos_at_different_frame_rates_cannot_be_paired(tmp_path):
+    for name, fps in (("l.avi", 30.0), ("r.avi", 25.0)):
+        writer = cv2.VideoWriter(str(tmp_path / name), cv2.VideoWriter_fourcc(*"MJPG"), fps, (32, 32))
+        for _ in range(4):
+            writer.write(np.zeros((32, 32, 3), np.uint8))
+        writer.release()
+    node = CameraPair("src", CameraPair.Params(path=str(tmp_path / "l.avi"), right=str(tmp_path / "r.avi")))
+    node.open()
+    with pytest.raises(UserError, match=r"30 frames/s but .*r\.avi at 25"):
+        list(node.packets())
