@@ -204,6 +204,9 @@ class Capture3DPanel:
         else:
             self.actor = plotter.add_mesh(self.mesh, color=(0.8, 0.8, 0.9), show_edges=True)
         plotter.add_text("3D capture", position="upper_left", font_size=9, color="black")
+        plotter.camera_position = "xy"
+        plotter.camera.azimuth = 30
+        plotter.camera.elevation = 10
         self.layers = {"surface": [self.actor]}
 
     def show(self, t: int) -> None:
