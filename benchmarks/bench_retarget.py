@@ -109,7 +109,8 @@ def sfm_accuracy(data: Path) -> dict:
     inner = Delaunay(target.landmarks[:, :2]).find_simplex(v[:, :2]) >= 0
     pick = np.random.default_rng(0).choice(np.flatnonzero(inner), 250, replace=False)
     source = np.vstack([target.landmarks, v[pick]])
-    rig = build_rig(source, Delaunay(source[:, :2]).simplices, np.arange(44), MARKUP.stable, target)
+    rig = build_rig(source, Delaunay(source[:, :2]).simplices, np.arange(44), MARKUP.stable, target,
+                    camera_frame=False)
     deformer = ShellDeformer(v, f, rig.surface)
     out = {}
     for name, delta in zip(sfm["blendshape_names"], sfm["blendshapes"].astype(np.float64), strict=True):

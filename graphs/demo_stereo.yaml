@@ -4,7 +4,8 @@
 # epipolar lines (StereoMatch) and tracked there too; every vertex is
 # triangulated every frame. Writes capture.npz (with vertices3d and
 # reprojection_error), capture3d/*.ply, calibration.yaml, metrics.json (left
-# view, px) and metrics3d.json (3D, mm).
+# view, px) and metrics3d.json (3D, mm); the 3D capture then drives the
+# generated 3D head in full 3D (target3d.glb, target3d.npz).
 #   nodeflow run graphs/demo_stereo.yaml -o runs/stereo
 name: demo_stereo
 description: SyntheticStereo -> capture in both views -> Triangulate -> 3D metrics
@@ -41,5 +42,19 @@ nodes:
     type: CaptureWriter
     inputs: {frame: src.frame, mesh: left.mesh@latest, vertices: left.vertices, confidence: left.confidence,
              vertices3d: tri.vertices3d, reprojection_error: tri.reprojection_error}
+  head:
+    type: HeadTarget
+    inputs: {frame: src.frame}
+  retarget:
+    type: RBFRetarget
+    inputs: {mesh: left.mesh@latest, vertices: tri.vertices3d, target: head.target@latest}
+  deform:
+    type: Deform3D
+    inputs: {target: head.target@latest, rig: retarget.rig@latest, points: retarget.points,
+             head: retarget.head}
+  mesh_out:
+    type: Mesh3DWriter
+    params: {sequence: null}
+    inputs: {frame: src.frame, target: head.target@latest, vertices: deform.vertices}
 outputs:
   vertices3d: tri.vertices3d

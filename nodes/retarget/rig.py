@@ -79,6 +79,9 @@ class Rig:
         The target surface normals there.
     lift : bool
         Whether a 2D capture drives a 3D target.
+    axes : (d_s,) float64
+        Signs turning the capture's axes into the target's (image y down → up;
+        a 3D capture's camera frame, y down and z forward, → y up, facing +z).
     head_mode : str
     """
 
@@ -94,6 +97,7 @@ class Rig:
     normals: np.ndarray | None
     lift: bool
     head_mode: str
+    axes: np.ndarray
 
     @property
     def dims(self) -> int:
@@ -104,12 +108,7 @@ class Rig:
         if v.shape != (len(self.source_rest), 2 if self.lift else self.source_rest.shape[1]):
             raise UserError(f"retarget: {v.shape} source vertices, but the first frame had "
                             f"{self.source_rest.shape}")
-        return v * FLIP_Y if self.lift else v
-
-    def head_motion(self, vertices: np.ndarray) -> np.ndarray:
-        """(d_s + 1, d_s + 1) similarity of the head from the first frame to this one (source space)."""
-        v = self._source(vertices)
-        return similarity.fit_similarity(self.source_rest[self.stable], v[self.stable])
+        return v * self.axes
 
     def transfer(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Driving-point positions (V, d_t) for this frame's source vertices, and the head motion.
@@ -153,8 +152,12 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
               stable_features: tuple, target: Target2D | Target3D,
               correspondence: Correspondence = "features",
               affine: bool = True, displacement: DisplacementMode = "edge_ratio",
-              head_mode: HeadMode = "separate") -> Rig:
-    """Map the first-frame source mesh (vertices (V, 2|3), triangles (F, 3)) onto ``target``."""
+              head_mode: HeadMode = "separate", camera_frame: bool = True) -> Rig:
+    """Map the first-frame source mesh (vertices (V, 2|3), triangles (F, 3)) onto ``target``.
+
+    A 3D capture is in its left camera's frame (``camera_frame``: y down, z
+    forward, as Triangulate writes it) unless said otherwise.
+    """
     src = np.asarray(source_vertices, np.float64)
     triangles = np.asarray(triangles, np.int64)
     feature_index = np.asarray(feature_index, np.int64)
@@ -167,7 +170,12 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
     if target.dims == 2 and src.shape[1] == 3:
         raise UserError("retarget: a 3D capture cannot drive a 2D target; use a 3D target (HeadTarget)")
     if lift:
-        src = src * FLIP_Y
+        axes = FLIP_Y
+    elif src.shape[1] == 3 and camera_frame:
+        axes = np.array([1.0, -1.0, -1.0])
+    else:
+        axes = np.ones(src.shape[1])
+    src = src * axes
     goal = target.landmarks[:, :2] if lift else target.landmarks
     features = src[feature_index]
     if correspondence == "vertices":
@@ -190,4 +198,4 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
     jacobians = rbf.jacobian(src) if displacement == "local" else None
     stable = feature_index[np.asarray(stable_features, np.int64)]
     return Rig(src, rest, triangles, feature_index, stable, scale, rbf, jacobians, surface, normals, lift,
-               head_mode)
+               head_mode, axes)

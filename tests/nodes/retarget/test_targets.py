@@ -88,7 +88,7 @@ def test_deform3d_rebuilds_a_surrey_expression_from_its_driving_points(sfm, expr
     pick = np.random.default_rng(0).choice(np.flatnonzero(inner), 250, replace=False)
     source = np.vstack([target.landmarks, v[pick]])
     triangles = Delaunay(source[:, :2]).simplices
-    rig = build_rig(source, triangles, np.arange(44), MARKUP.stable, target)
+    rig = build_rig(source, triangles, np.arange(44), MARKUP.stable, target, camera_frame=False)
     frame = np.vstack([MARKUP.select((v + delta)[ids], np.float64), (v + delta)[pick]])
     points, head = rig.transfer(frame)
     deformer = ShellDeformer(v, f, rig.surface)
