@@ -42,7 +42,7 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output, Value
 from nodes.asm.detect import FaceDetector
-from nodes.asm.fit import fit_asm, start_shape
+from nodes.asm.fit import best_fit, start_shape
 from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
 from nodes.landmarks_io import read_landmarks
 from nodes.markup import load_markup
@@ -134,14 +134,13 @@ class ASMInit(Node):
                 "ms": 1000 * (time.perf_counter() - t0)}
 
     def _detect_and_fit(self, frame: Frame) -> tuple[np.ndarray, float] | None:
-        detection = self.detector.detect(frame.gray_u8)
-        if detection is None:
+        candidates = self.detector.candidates(frame.gray_u8)
+        if not candidates:
             return None
         seed = self._last_params if self.params.seed_from_last else None
-        start = start_shape(self.model, detection, seed)
         if self.params.variant == "box":
-            return start, float("nan")
-        fit = fit_asm(self.model, frame.gray_u8, start)
+            return start_shape(self.model, candidates[0], seed), float("nan")
+        _, fit, _ = best_fit(self.model, frame.gray_u8, candidates, seed)
         self._last_params = fit.params
         return fit.points, fit.score
 

@@ -147,13 +147,15 @@ class FaceDetector:
         yield "profile", 0.0, False, self.fallback_neighbors
         yield "profile", 0.0, True, self.fallback_neighbors
 
-    def detect(self, gray: np.ndarray) -> Detection | None:
-        """The face :class:`Detection` in a (H, W) uint8 image, or None when there is none."""
+    def candidates(self, gray: np.ndarray) -> list[Detection]:
+        """Face boxes in a (H, W) uint8 image: the upright frontal one alone when that cascade finds a face,
+        else the largest box of every fallback that finds one (confirmed, when asked), in trying order."""
         h, w = gray.shape
         s = min(1.0, self.work_width / w)
         small = gray if s == 1 else cv2.resize(gray, (round(w * s), round(h * s)),
                                                interpolation=cv2.INTER_AREA)
         sh, sw = small.shape
+        found = []
         for kind, angle, mirrored, neighbors in self._attempts():
             img = small[:, ::-1] if mirrored else small
             if angle:
@@ -162,10 +164,18 @@ class FaceDetector:
                                      borderMode=cv2.BORDER_REPLICATE)
             img = np.ascontiguousarray(img)
             boxes = self._boxes(kind, img, neighbors)
-            if len(boxes):
-                x, y, bw, bh = max(boxes, key=lambda b: b[2] * b[3])
-                fallback = (kind, angle) != ("frontal", 0.0)
-                if fallback and self.confirm_fallbacks and not self._confirmed(img, (x, y, bw, bh), kind):
-                    continue
-                return Detection(kind, (x / s, y / s, bw / s, bh / s), angle, mirrored, (w, h))
-        return None
+            if not len(boxes):
+                continue
+            x, y, bw, bh = max(boxes, key=lambda b: b[2] * b[3])
+            upright = (kind, angle) == ("frontal", 0.0)
+            if not upright and self.confirm_fallbacks and not self._confirmed(img, (x, y, bw, bh), kind):
+                continue
+            found.append(Detection(kind, (x / s, y / s, bw / s, bh / s), angle, mirrored, (w, h)))
+            if upright:
+                break
+        return found
+
+    def detect(self, gray: np.ndarray) -> Detection | None:
+        """The first :meth:`candidates` box (the upright frontal face, else the first fallback's), or None."""
+        found = self.candidates(gray)
+        return found[0] if found else None

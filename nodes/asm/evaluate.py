@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from nodes.asm.dataset import Face, detection_matches
 from nodes.asm.detect import FaceDetector
-from nodes.asm.fit import fit_asm, start_shape
+from nodes.asm.fit import best_fit, start_shape
 from nodes.asm.layout import ibug68
 from nodes.asm.model_file import ASMModel
 
@@ -65,15 +65,18 @@ def evaluate_faces(model: ASMModel, faces: list[Face], progress: bool = True) ->
     for face in tqdm(faces, desc="evaluating", disable=not progress, unit="face"):
         gray, truth = face.load()
         t0 = time.perf_counter()
-        detection = detector.detect(gray)
+        candidates = detector.candidates(gray)
         detect_ms = 1000 * (time.perf_counter() - t0)
-        if detection is None or not detection_matches(detection, truth):
+        if not candidates:
+            results.append(FaceResult(face, False, detect_ms=detect_ms))
+            continue
+        detection, fit, fit_ms = best_fit(model, gray, candidates)
+        if not detection_matches(detection, truth):
             results.append(FaceResult(face, False, detect_ms=detect_ms))
             continue
         start = start_shape(model, detection)
-        fit = fit_asm(model, gray, start)
         results.append(FaceResult(face, True, nme(start, truth), nme(fit.points, truth),
-                                  detect_ms, fit.ms, fit.score, fit.points))
+                                  detect_ms, fit_ms, fit.score, fit.points))
     return results
 
 

@@ -103,6 +103,24 @@ def _profile_search(model: ASMModel, frame: FaceFrame, pose: Similarity, b: np.n
     return pose, b, iterations
 
 
+def best_fit(model: ASMModel, gray: np.ndarray, candidates: list[Detection], params: np.ndarray | None = None,
+             min_share: float = 0.5) -> tuple[Detection, FitResult, float]:
+    """The fit of the best face box: (its detection, its fit, ms spent fitting every box tried).
+
+    One box (the upright frontal face) is simply fitted. When only the
+    fallbacks found the face they often disagree — a small false face in the
+    rotated image, the profile cascade on a turned one — so every box at
+    least ``min_share`` of the widest is fitted and the fit with the lowest
+    score (patch Mahalanobis distance) is kept: boxes much smaller than the
+    widest were nearly always false (a mouth, an ear).
+    """
+    widest = max(d.width for d in candidates)
+    tried = [d for d in candidates if d.width >= min_share * widest]
+    fits = [(d, fit_asm(model, gray, start_shape(model, d, params))) for d in tried]
+    detection, fit = min(fits, key=lambda df: df[1].score)
+    return detection, fit, float(sum(f.ms for _, f in fits))
+
+
 def fit_score(model: ASMModel, image: np.ndarray, points: np.ndarray, angle: float) -> float:
     """Mean Mahalanobis distance per value of the level-0 patches at ``points`` (N, 2, crop px)."""
     half = model.settings.patch_half

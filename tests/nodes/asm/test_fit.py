@@ -52,3 +52,28 @@ def test_fitting_from_a_detection_and_the_fit_score_separates_faces_from_noise(s
     noise = rng.integers(0, 255, gray.shape, dtype=np.uint8)
     noise_fit = fit_asm(model, noise, start_shape(model, detection))
     assert noise_fit.score > np.median(face_scores)
+
+
+def test_among_fallback_boxes_the_best_fit_is_kept_and_small_boxes_are_not_tried(shared_data):
+    from dataclasses import replace
+
+    from nodes.asm.fit import best_fit
+
+    model = ASMModel.load()
+    detector = FaceDetector()
+    checked, errors = 0, []
+    for face in _validation_faces(shared_data, model, 10):
+        gray, truth = face.load()
+        true_box = detector.detect(gray)
+        if true_box is None:
+            continue
+        x, y, w, h = true_box.box
+        beside = replace(true_box, box=(x + 0.45 * w, y + 0.3 * h, w, h))
+        small = replace(true_box, box=(x + 0.3 * w, y + 0.6 * h, 0.3 * w, 0.3 * h))
+        chosen, fit, ms = best_fit(model, gray, [beside, small, true_box])
+        alone = fit_asm(model, gray, start_shape(model, true_box))
+        assert chosen is not small and ms > fit.ms
+        assert fit.score <= alone.score + 1e-12
+        checked += chosen is true_box
+        errors.append(nme(fit.points, truth).mean())
+    assert checked >= 6 and np.median(errors) < 0.08
