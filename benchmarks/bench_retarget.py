@@ -13,7 +13,8 @@ Speed (one core, BLAS limited to one thread; medians and 95th percentiles):
 Accuracy (``--sfm``, needs ``../shared/data``): a 3D capture of each of the
 Surrey Face Model's six expressions (294 points: the 44 feature points and
 250 mesh vertices), retargeted onto the SFM mean face and deformed by
-Deform3D; error of every face vertex against the true expression (mm).
+Deform3D; error of every face vertex against the true expression (mm), per
+expression, and for each retargeting variant with the six pooled.
 
     python benchmarks/bench_retarget.py --sfm --json benchmarks/results/retarget.json
 """
@@ -37,6 +38,7 @@ from nodes.retarget.rbf import MultiquadricRBF
 from nodes.retarget.rig import build_rig
 from nodes.retarget.shell import ShellDeformer
 from nodes.retarget.similarity import apply
+from nodes.retarget.surface import SurfacePoints
 from nodes.retarget.targets import Target3D, load_target2d, load_target3d
 from nodes.retarget.warp2d import PiecewiseAffineWarp
 from nodes.shared_data import shared_data_dir
@@ -100,29 +102,57 @@ def speed(rng: np.random.Generator) -> dict:
     return results
 
 
+VARIANTS = {
+    "default": ({}, {}),
+    "RBF without the affine term": ({"affine": False}, {}),
+    "correspondence: every vertex": ({"correspondence": "vertices"}, {}),
+    "displacement: local Jacobian": ({"displacement": "local"}, {}),
+    "head motion not separated (raw)": ({"head_mode": "raw"}, {}),
+    "driving: 44 feature points only": ({}, {"driving": "features"}),
+    "stretching only (k_b = 0)": ({}, {"bend": 0.0}),
+    "bending only (k_s = 0)": ({}, {"stretch": 0.0}),
+}
+
+
 def sfm_accuracy(data: Path) -> dict:
+    """Per expression (default) and per variant (all six expressions pooled): error against the truth, mm."""
     sfm = np.load(data / "models3d" / "sfm" / "sfm_3448.npz")
     v = sfm["mean_vertices"].astype(np.float64)
     f = sfm["triangles"].astype(np.int64)
     ids = sfm["ibug_vertex"]
     target = Target3D(v, f, MARKUP.select(v[ids], np.float64), None, "sfm")
     inner = Delaunay(target.landmarks[:, :2]).find_simplex(v[:, :2]) >= 0
-    pick = np.random.default_rng(0).choice(np.flatnonzero(inner), 250, replace=False)
+    free = np.setdiff1d(np.flatnonzero(inner), ids)
+    pick = np.random.default_rng(0).choice(free, 250, replace=False)
     source = np.vstack([target.landmarks, v[pick]])
-    rig = build_rig(source, Delaunay(source[:, :2]).simplices, np.arange(44), MARKUP.stable, target,
-                    camera_frame=False)
-    deformer = ShellDeformer(v, f, rig.surface)
-    out = {}
-    for name, delta in zip(sfm["blendshape_names"], sfm["blendshapes"].astype(np.float64), strict=True):
-        frame = np.vstack([MARKUP.select((v + delta)[ids], np.float64), (v + delta)[pick]])
-        points, head = rig.transfer(frame)
-        result = apply(head, deformer.deform(points - rig.rest))
-        error = np.linalg.norm(result - (v + delta), axis=1)[inner]
-        size = np.linalg.norm(delta, axis=1)[inner]
-        out[str(name)] = {"error_median_mm": float(np.median(error)),
-                          "error_p95_mm": float(np.percentile(error, 95)),
-                          "displacement_median_mm": float(np.median(size)),
-                          "displacement_p95_mm": float(np.percentile(size, 95)), "vertices": int(inner.sum())}
+    triangles = Delaunay(source[:, :2]).simplices
+    expressions = list(zip(sfm["blendshape_names"], sfm["blendshapes"].astype(np.float64), strict=True))
+    out: dict = {"expressions": {}, "variants": {}}
+    for label, (rig_args, shell_args) in VARIANTS.items():
+        rig = build_rig(source, triangles, np.arange(44), MARKUP.stable, target, camera_frame=False,
+                        **rig_args)
+        driving = rig.surface
+        if shell_args.get("driving") == "features":
+            driving = SurfacePoints(driving.triangle[:44], driving.barycentric[:44])
+        deformer = ShellDeformer(v, f, driving, shell_args.get("stretch", 1.0), shell_args.get("bend", 1.0))
+        keep = slice(None) if driving is rig.surface else slice(0, 44)
+        pooled = []
+        for name, delta in expressions:
+            frame = np.vstack([MARKUP.select((v + delta)[ids], np.float64), (v + delta)[pick]])
+            points, head = rig.transfer(frame)
+            result = apply(head, deformer.deform((points - rig.rest)[keep]))
+            error = np.linalg.norm(result - (v + delta), axis=1)[inner]
+            pooled.append(error)
+            if label == "default":
+                size = np.linalg.norm(delta, axis=1)[inner]
+                out["expressions"][str(name)] = {
+                    "error_median_mm": float(np.median(error)),
+                    "error_p95_mm": float(np.percentile(error, 95)),
+                    "displacement_median_mm": float(np.median(size)),
+                    "displacement_p95_mm": float(np.percentile(size, 95)), "vertices": int(inner.sum())}
+        pooled = np.concatenate(pooled)
+        out["variants"][label] = {"error_median_mm": float(np.median(pooled)),
+                                  "error_p95_mm": float(np.percentile(pooled, 95))}
     return out
 
 
@@ -142,10 +172,13 @@ def main() -> None:
             raise SystemExit("--sfm needs the shared data (NODEFLOW_DATA or ../shared/data)")
         with threadpool_limits(1):
             results["sfm_expressions"] = sfm_accuracy(data)
-        for name, r in results["sfm_expressions"].items():
+        for name, r in results["sfm_expressions"]["expressions"].items():
             print(f"SFM {name:10} error median {r['error_median_mm']:.3f} mm  "
                   f"p95 {r['error_p95_mm']:.3f} mm   (expression median "
                   f"{r['displacement_median_mm']:.2f} mm, p95 {r['displacement_p95_mm']:.2f})")
+        for name, r in results["sfm_expressions"]["variants"].items():
+            print(f"SFM variant {name:34} error median {r['error_median_mm']:.3f} mm  "
+                  f"p95 {r['error_p95_mm']:.3f} mm (six expressions pooled)")
     write_results(args.json, results)
 
 

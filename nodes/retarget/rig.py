@@ -40,16 +40,20 @@ MIN_NORMAL_Z = 0.2
 
 def piecewise_affine_correspondence(points: np.ndarray, source_features: np.ndarray,
                                     target_features: np.ndarray) -> np.ndarray:
-    """(n, d_t) images of ``points`` (n, d_s) by the piecewise-affine map of the features' triangulation."""
-    tri = ScipyDelaunay(source_features)
-    simplex = tri.find_simplex(points, tol=1e-6)
+    """(n, d_t) images of ``points`` (n, d_s) by the piecewise-affine map of the features' triangulation.
+
+    The features are triangulated in the x-y plane (a 3D capture's front view),
+    and each point keeps its barycentric weights in its triangle.
+    """
+    plane, features = points[:, :2], source_features[:, :2]
+    tri = ScipyDelaunay(features)
+    simplex = tri.find_simplex(plane, tol=1e-6)
     outside = simplex < 0
     if outside.any():
-        corners = source_features[tri.simplices]
-        centroids = corners.mean(axis=1)
+        centroids = features[tri.simplices].mean(axis=1)
         for i in np.flatnonzero(outside):
-            simplex[i] = int(np.argmin(np.linalg.norm(centroids - points[i], axis=1)))
-    weights = barycentric(points, source_features[tri.simplices[simplex]])
+            simplex[i] = int(np.argmin(np.linalg.norm(centroids - plane[i], axis=1)))
+    weights = barycentric(plane, features[tri.simplices[simplex]])
     return np.einsum("nb,nbd->nd", weights, target_features[tri.simplices[simplex]])
 
 

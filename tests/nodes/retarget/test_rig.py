@@ -103,3 +103,21 @@ def test_a_markup_mismatch_is_a_clear_error(source):
     wrong = Target2D(np.zeros((10, 10, 3), np.uint8), np.zeros((10, 2)), "ten")
     with pytest.raises(UserError, match="10 landmarks"):
         _rig(source, wrong)
+
+
+def test_a_3d_capture_retargets_onto_itself_with_either_correspondence():
+    target = load_target3d(MARKUP, vertices=2000)
+    rng = np.random.default_rng(4)
+    free = np.setdiff1d(np.arange(len(target.vertices)), np.arange(68))
+    inner = free[np.abs(target.vertices[free, 0]) < 40][:150]
+    source = np.vstack([target.landmarks, target.vertices[inner]])
+    from scipy.spatial import Delaunay as Triangulation
+
+    triangles = Triangulation(source[:, :2]).simplices
+    moved = source + rng.normal(0, 0.3, source.shape)
+    for correspondence in ("features", "vertices"):
+        rig = build_rig(source, triangles, np.arange(44), MARKUP.stable, target,
+                        correspondence=correspondence, head_mode="raw", camera_frame=False)
+        assert rig.rest.shape == source.shape and np.isfinite(rig.rest).all()
+        points, _ = rig.transfer(moved)
+        np.testing.assert_allclose(points - rig.rest, rig.scale * (moved - source), atol=1e-9)
