@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 from typing import Any
 
+EGL = "vtkEGLRenderWindow"
+
 
 def has_display() -> bool:
     """Whether an X or Wayland display is available for an interactive window."""
@@ -15,9 +17,13 @@ def pyvista(off_screen: bool) -> Any:
     """The pyvista module, with VTK told to render through EGL when off screen and display-less.
 
     Without this VTK first tries X, prints a warning and only then falls back.
+    A window on a display needs an X-backed render window, so the EGL choice
+    (set earlier in this process for offscreen work) is dropped for it.
     """
     if off_screen and not has_display():
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", EGL)
+    elif not off_screen and os.environ.get("VTK_DEFAULT_OPENGL_WINDOW") == EGL:
+        del os.environ["VTK_DEFAULT_OPENGL_WINDOW"]
     import pyvista as pv
 
     return pv
