@@ -32,7 +32,8 @@ nodes:
     inputs: {frame: src.frame}
   retarget2d:
     type: RBFRetarget
-    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: cartoon.target@latest}
+    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: cartoon.target@latest,
+             frame: src.frame}
   render2d:
     type: Render2D
     inputs: {frame: src.frame, target: cartoon.target@latest, rig: retarget2d.rig@latest,
@@ -46,7 +47,8 @@ nodes:
     inputs: {frame: src.frame}
   retarget3d:
     type: RBFRetarget
-    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: head.target@latest}
+    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: head.target@latest,
+             frame: src.frame}
   deform:
     type: Deform3D
     inputs: {target: head.target@latest, rig: retarget3d.rig@latest, points: retarget3d.points,

@@ -28,7 +28,8 @@ nodes:
     inputs: {frame: src.frame}
   retarget:
     type: RBFRetarget
-    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: cartoon.target@latest}
+    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: cartoon.target@latest,
+             frame: src.frame}
   render:
     type: Render2D
     inputs: {frame: src.frame, target: cartoon.target@latest, rig: retarget.rig@latest,

@@ -29,7 +29,8 @@ nodes:
     inputs: {frame: src.frame}
   retarget:
     type: RBFRetarget
-    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: head.target@latest}
+    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, target: head.target@latest,
+             frame: src.frame}
   deform:
     type: Deform3D
     inputs: {target: head.target@latest, rig: retarget.rig@latest, points: retarget.points,

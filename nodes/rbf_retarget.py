@@ -12,8 +12,11 @@ RBF's centres are the feature points) or ``vertices`` (every mesh vertex,
 carried piecewise-affinely through the features' triangulation);
 ``displacement: edge_ratio`` (eqs. 12–13) or ``local`` (the RBF's Jacobian);
 ``head_motion: separate`` (default: expression in the head's frame, head
-motion applied to the whole target), ``ignore`` (the target's head stays
-still) or ``raw`` (plain displacements, as in the paper).
+motion applied to the whole target), ``pose3d`` (monocular captures: the
+head's 3D pose from the stable points against a generic face, so turns and
+nods out of the image plane are not read as expression; needs ``frame``),
+``ignore`` (the target's head stays still) or ``raw`` (plain displacements,
+as in the paper).
 
 YAML::
 
@@ -35,7 +38,7 @@ from nodes.face_targets import TARGET, retarget_code_token
 from nodes.markup import load_markup
 from nodes.retarget.rig import Rig, build_rig
 from nodes.retarget.targets import Target2D, Target3D
-from nodes.types import MESH, Mesh
+from nodes.types import FRAME, MESH, Frame, Mesh
 
 RIG = Value(Rig)
 SOURCE_VERTICES = Array(("V", "D"))
@@ -53,13 +56,17 @@ class RBFRetarget(Node):
             "features", description="RBF centres: the feature points, or every mesh vertex")
         displacement: Literal["edge_ratio", "local"] = Field(
             "edge_ratio", description="scale displacements by the edge-length ratio, or by the RBF Jacobian")
-        head_motion: Literal["separate", "ignore", "raw"] = Field(
-            "separate", description="head motion apart from the expression / dropped / not separated")
+        head_motion: Literal["separate", "pose3d", "ignore", "raw"] = Field(
+            "separate", description="head motion apart (image similarity / monocular 3D pose) / dropped / "
+                                    "not separated")
+        focal: float | None = Field(None, gt=0, description="camera focal length for pose3d, px (default: "
+                                    "the image width)")
         markup: str = Field("capture44", description="markup naming the stable points")
 
     mesh = Input(MESH, description="the capture's mesh (hold it with @latest)")
     vertices = Input(SOURCE_VERTICES, optional=True, description="tracked vertices (V,2) px or (V,3)")
     target = Input(TARGET, description="the target (hold it with @latest)")
+    frame = Input(FRAME, optional=True, description="the frames (their size, for head_motion pose3d)")
     rig = Output(RIG, description="the first-frame mapping, emitted once")
     points = Output(DRIVING, description="driving points in the target's head frame (V,2|3)")
     head = Output(HEAD, description="head similarity in target space (3x3 or 4x4)")
@@ -74,14 +81,16 @@ class RBFRetarget(Node):
         return retarget_code_token()
 
     def process(self, timestamp: int, mesh: Mesh, target: Target2D | Target3D,
-                vertices: np.ndarray | None = None) -> dict[str, Any] | None:
+                vertices: np.ndarray | None = None, frame: Frame | None = None) -> dict[str, Any] | None:
         if vertices is None:
             return None
         out: dict[str, Any] = {}
         if self._rig is None:
             p = self.params
+            size = frame.shape[::-1] if frame is not None else None
             self._rig = build_rig(vertices, mesh.triangles, mesh.feature_index, load_markup(p.markup).stable,
-                                  target, p.correspondence, p.affine, p.displacement, p.head_motion)
+                                  target, p.correspondence, p.affine, p.displacement, p.head_motion,
+                                  image_size=size, focal=p.focal)
             out["rig"] = self._rig
         points, head = self._rig.transfer(vertices)
         out.update(points=points, head=head)

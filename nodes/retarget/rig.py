@@ -27,13 +27,14 @@ from scipy.spatial import Delaunay as ScipyDelaunay
 
 from nodeflow.errors import UserError
 from nodes.retarget import similarity
+from nodes.retarget.head_pose import HeadPose
 from nodes.retarget.rbf import MultiquadricRBF, mean_edge_length
 from nodes.retarget.surface import SurfacePoints, barycentric, closest_points, project_front, surface_normals
 from nodes.retarget.targets import Target2D, Target3D
 
 Correspondence = Literal["features", "vertices"]
 DisplacementMode = Literal["edge_ratio", "local"]
-HeadMode = Literal["separate", "ignore", "raw"]
+HeadMode = Literal["separate", "pose3d", "ignore", "raw"]
 FLIP_Y = np.array([1.0, -1.0])
 MIN_NORMAL_Z = 0.2
 
@@ -102,6 +103,7 @@ class Rig:
     lift: bool
     head_mode: str
     axes: np.ndarray
+    pose: HeadPose | None = None
 
     @property
     def dims(self) -> int:
@@ -128,6 +130,11 @@ class Rig:
         head = np.eye(self.dims + 1)
         if self.head_mode == "raw":
             expression = v - self.source_rest
+        elif self.pose is not None:
+            frontal, motion = self.pose.frontal(np.asarray(vertices, np.float64))
+            expression = frontal * self.axes - self.source_rest
+            flip = np.diag([*self.axes, 1.0])
+            head = self._target_head(flip @ motion @ flip)
         else:
             motion = similarity.fit_similarity(self.source_rest[self.stable], v[self.stable])
             expression = similarity.apply(np.linalg.inv(motion), v) - self.source_rest
@@ -156,11 +163,14 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
               stable_features: tuple, target: Target2D | Target3D,
               correspondence: Correspondence = "features",
               affine: bool = True, displacement: DisplacementMode = "edge_ratio",
-              head_mode: HeadMode = "separate", camera_frame: bool = True) -> Rig:
+              head_mode: HeadMode = "separate", camera_frame: bool = True,
+              image_size: tuple[int, int] | None = None, focal: float | None = None) -> Rig:
     """Map the first-frame source mesh (vertices (V, 2|3), triangles (F, 3)) onto ``target``.
 
     A 3D capture is in its left camera's frame (``camera_frame``: y down, z
-    forward, as Triangulate writes it) unless said otherwise.
+    forward, as Triangulate writes it) unless said otherwise. ``head_mode``
+    ``pose3d`` (monocular captures) needs the frame's ``image_size`` (width,
+    height) and a ``focal`` length in px (default: the image width).
     """
     src = np.asarray(source_vertices, np.float64)
     triangles = np.asarray(triangles, np.int64)
@@ -201,5 +211,16 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
     scale = mean_edge_length(rest, triangles) / mean_edge_length(src, triangles)
     jacobians = rbf.jacobian(src) if displacement == "local" else None
     stable = feature_index[np.asarray(stable_features, np.int64)]
+    pose = None
+    if head_mode == "pose3d":
+        if np.asarray(source_vertices).shape[1] != 2:
+            raise UserError("retarget: head_motion pose3d is for monocular (2D) captures; a 3D capture's "
+                            "head motion is measured in 3D by 'separate'")
+        if image_size is None:
+            raise UserError("retarget: head_motion pose3d needs the frames (connect inputs.frame)")
+        width, height = image_size
+        centre = np.array([(width - 1) / 2, (height - 1) / 2])
+        pose = HeadPose(np.asarray(source_vertices, np.float64), feature_index, stable, centre,
+                        focal or float(width))
     return Rig(src, rest, triangles, feature_index, stable, scale, rbf, jacobians, surface, normals, lift,
-               head_mode, axes)
+               head_mode, axes, pose)

@@ -121,3 +121,29 @@ def test_a_3d_capture_retargets_onto_itself_with_either_correspondence():
         assert rig.rest.shape == source.shape and np.isfinite(rig.rest).all()
         points, _ = rig.transfer(moved)
         np.testing.assert_allclose(points - rig.rest, rig.scale * (moved - source), atol=1e-9)
+
+
+def test_pose3d_keeps_head_turns_out_of_the_expression():
+    """A 3D head turning up to 15° with no expression: the cartoon should not move but as a whole."""
+    from nodes.stereo.render import project, rasterise
+    from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
+    from nodes.synthetic_face import load_face
+
+    photo, photo_landmarks = load_face("astronaut", None)
+    face = default_face(photo, photo_landmarks, vertices=3000)
+    calibration = rig_calibration(640, 480, 800, 80)
+    scene = StereoScene(face, StereoMotion(40, expression=0.0, head_deg=15, head_mm=5), calibration)
+    fragments = rasterise(calibration.K1, scene.camera_vertices(0), face.triangles, (640, 480))
+    marks = project(calibration.K1, scene.camera_vertices(0)[face.landmark_vertex])
+    mesh = build_mesh(MARKUP.select(marks), MARKUP, 300)
+    cartoon = load_target2d(MARKUP)
+    leak = {}
+    for mode in ("separate", "pose3d"):
+        rig = build_rig(mesh.vertices, mesh.triangles, mesh.feature_index, MARKUP.stable, cartoon,
+                        head_mode=mode, image_size=(640, 480), focal=800.0)
+        moved = [rig.transfer(StereoTruth(scene, fragments, t).map(mesh.vertices))[0] - rig.rest
+                 for t in range(0, 40, 4)]
+        leak[mode] = np.median(np.linalg.norm(np.concatenate(moved), axis=1))
+    assert leak["pose3d"] < 0.3 * leak["separate"]
+    with pytest.raises(UserError, match="needs the frames"):
+        _rig(mesh, cartoon, head_mode="pose3d")
