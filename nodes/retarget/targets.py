@@ -121,4 +121,20 @@ def load_target3d(markup: Markup, mesh: str | None = None, landmark_map: str | N
                         f"{', '.join(map(str, missing))}, which markup '{markup.name}' needs")
     positions = np.zeros((68, 3))
     positions[needed] = v[ids[needed]]
+    check_orientation(positions, mesh)
     return Target3D(v, f, markup.select(positions, np.float64), colours, Path(mesh).stem)
+
+
+def check_orientation(landmarks68: np.ndarray, name: str) -> None:
+    """Refuse a face mesh (its 68 landmark positions) that is not y up and facing +z, saying how to turn it.
+
+    The nose tip (landmark 30) must stand out toward +z from the outer eye
+    corners (36, 45), and the chin (8) must lie below the brows (17–26).
+    """
+    eyes = landmarks68[[36, 45]].mean(axis=0)
+    if landmarks68[8, 1] >= landmarks68[17:27, 1].mean():
+        raise UserError(f"target mesh {name}: the chin is above the brows — the mesh must be y up "
+                        "(rotate it 180° about z, or flip y)")
+    if landmarks68[30, 2] <= eyes[2]:
+        raise UserError(f"target mesh {name}: the nose points toward −z — the mesh must face +z "
+                        "(rotate it 180° about y)")

@@ -97,3 +97,13 @@ def test_deform3d_rebuilds_a_surrey_expression_from_its_driving_points(sfm, expr
     size = np.linalg.norm(delta, axis=1)[inner]
     assert np.median(error) < 0.5 and np.percentile(error, 95) < 2.0
     assert np.median(error) < 0.2 * np.median(size)
+
+
+def test_a_mesh_turned_the_wrong_way_is_refused_saying_how_to_turn_it(tmp_path, sfm):
+    vertices = sfm["mean_vertices"].astype(np.float64)
+    (tmp_path / "map.json").write_text(json.dumps(sfm["ibug_vertex"].tolist()))
+    for name, turned, message in (("back.obj", vertices * [-1, 1, -1], "face \\+z"),
+                                  ("upside.obj", vertices * [-1, -1, 1], "y up")):
+        write_obj(tmp_path / name, turned, sfm["triangles"])
+        with pytest.raises(UserError, match=message):
+            load_target3d(MARKUP, str(tmp_path / name), str(tmp_path / "map.json"))
