@@ -16,6 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from nodeflow.errors import UserError
 from viewer.run_data import RunData
 
 EDGE, POINTS = (0.25, 0.85, 0.3), (0.9, 0.15, 0.15)
@@ -307,6 +308,9 @@ class Scene:
             kinds.append("target3d")
         chart = run.capture is not None
         n = len(kinds)
+        if not n:
+            raise UserError(f"{run.folder}: nothing to show — it has retarget.npz but none of capture.npz, "
+                            "cartoon.mp4, target3d.npz")
         width, height = panel_size
         kwargs: dict[str, Any] = {"off_screen": off_screen, "border": False}
         if chart:

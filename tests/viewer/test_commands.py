@@ -49,3 +49,13 @@ def test_bad_requests_are_clear_errors(demo_run, tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert "no display" in err and "Traceback" not in err
     assert not (tmp_path / "x.png").exists()
+
+
+def test_a_folder_with_only_the_retarget_arrays_says_what_it_lacks(demo_run, tmp_path, capsys):
+    import shutil
+
+    only = tmp_path / "only"
+    only.mkdir()
+    shutil.copy(demo_run / "retarget.npz", only / "retarget.npz")
+    assert main(["view", str(only), "--screenshot", str(tmp_path / "x.png")]) != 0
+    assert "nothing to show" in capsys.readouterr().err
