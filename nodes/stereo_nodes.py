@@ -44,7 +44,12 @@ def _calibration(node: Node, camera: StereoCalibration | None) -> StereoCalibrat
 
 
 class StereoMatch(Node):
-    """The left mesh found in the right view on the first frame: epipolar ZNCC search, sub-pixel."""
+    """The left mesh found in the right view: epipolar ZNCC search, sub-pixel.
+
+    Runs on the first frame and whenever a new left mesh arrives (the left view
+    re-detected the face and re-posed its mesh), so the right view's tracker
+    restarts from the new match.
+    """
 
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
@@ -62,20 +67,20 @@ class StereoMatch(Node):
     camera = Input(
         CALIBRATION, optional=True, description="the calibration as a packet (hold it with @latest)"
     )
-    right_mesh = Output(MESH, description="the same mesh in the right view, emitted once")
-    points = Output(POINTS, description="the right view's feature points, emitted once")
-    score = Output(CONFIDENCE, description="ZNCC of each vertex's match, emitted once")
+    right_mesh = Output(MESH, description="the same mesh in the right view, on each new left mesh")
+    points = Output(POINTS, description="the right view's feature points, on each new left mesh")
+    score = Output(CONFIDENCE, description="ZNCC of each vertex's match, on each new left mesh")
 
     def open(self) -> None:
         self.reset()
 
     def reset(self) -> None:
-        self._done = False
+        self._matched: Mesh | None = None
 
     def process(
         self, timestamp: int, frame: Frame, right: Frame, mesh: Mesh, camera: StereoCalibration | None = None
     ) -> dict[str, Any] | None:
-        if self._done:
+        if mesh is self._matched:
             return None
         p = self.params
         calibration = _calibration(self, camera)
@@ -92,7 +97,7 @@ class StereoMatch(Node):
             p.window,
             p.max_jump,
         )
-        self._done = True
+        self._matched = mesh
         vertices = result.points.astype(np.float32)
         right_mesh = Mesh(
             vertices, mesh.triangles, mesh.feature_index, mesh.seam_index, mesh.seam_ends, mesh.seam_t

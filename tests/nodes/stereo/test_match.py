@@ -56,3 +56,23 @@ def test_rectification_round_trips_points():
         np.testing.assert_allclose(
             rect.from_rectified(rect.to_rectified(points, view), view), points, atol=1e-6
         )
+
+
+def test_the_node_matches_again_when_a_new_left_mesh_arrives(pair):
+    from dataclasses import replace
+
+    from nodes.stereo_nodes import StereoMatch
+    from nodes.types import Frame
+
+    left, right, mesh, calibration, _ = pair
+    node = StereoMatch("match", StereoMatch.Params())
+    node.open()
+    frames = (
+        Frame(0, 0.0, np.clip(left, 0, 255).astype(np.uint8)),
+        Frame(0, 0.0, np.clip(right, 0, 255).astype(np.uint8)),
+    )
+    first = node.process(0, *frames, mesh, calibration)
+    assert first is not None and first["right_mesh"].vertices.shape == mesh.vertices.shape
+    assert node.process(1, *frames, mesh, calibration) is None
+    again = node.process(2, *frames, replace(mesh, vertices=mesh.vertices + 0.5), calibration)
+    assert again is not None
