@@ -70,6 +70,9 @@ class SyntheticStereo(Source):
         calibration_file: str | None = Field(
             "calibration.yaml", description="where to write the rig (null: no)"
         )
+        absent: tuple[int, int] | None = Field(
+            None, description="frames [start, end) where the face is out of view (the wall only): tests loss"
+        )
 
     frame = Output(FRAME, "the left view")
     right = Output(FRAME, "the right view")
@@ -105,8 +108,12 @@ class SyntheticStereo(Source):
         rng = np.random.default_rng(p.seed)
         anchor = None
         for t in range(p.frames):
-            left, right, fragments = self.scene.render(t)
-            anchor = fragments if anchor is None else anchor
+            hidden = p.absent is not None and p.absent[0] <= t < p.absent[1]
+            if hidden:
+                left, right = self.scene.backgrounds
+            else:
+                left, right, fragments = self.scene.render(t)
+                anchor = fragments if anchor is None else anchor
             swing = 1.0 + p.exposure_drift * np.sin(2 * np.pi * t / max(p.frames - 1, 1))
             swing_right = 1.0 + p.exposure_drift * np.cos(2 * np.pi * 0.7 * t / max(p.frames - 1, 1))
             time_s = t / p.fps
@@ -115,10 +122,12 @@ class SyntheticStereo(Source):
                 "right": Frame(
                     t, time_s, self._expose(right, p.right_gain * swing_right, p.right_offset, rng), p.fps
                 ),
-                "truth": StereoTruth(self.scene, anchor, t),
             }
+            if not hidden and anchor is not None:
+                out["truth"] = StereoTruth(self.scene, anchor, t)
             if t == 0:
-                marks = self.scene.camera_vertices(0)[self.scene.face.landmark_vertex]
-                out["first_landmarks"] = project(self.rig.K1, marks).astype(np.float32)
                 out["calibration"] = self.rig
+                if not hidden:
+                    marks = self.scene.camera_vertices(0)[self.scene.face.landmark_vertex]
+                    out["first_landmarks"] = project(self.rig.K1, marks).astype(np.float32)
             yield round(time_s * 1e6), out

@@ -144,3 +144,41 @@ def test_a_malformed_calibration_file_stops_the_graph_before_any_frame(stereo_fi
     )
     err = capsys.readouterr().err
     assert code != 0 and "bad.yaml" in err and "Traceback" not in err
+
+
+def test_stereo_capture_resumes_in_3d_when_the_face_comes_back(tmp_path):
+    """The face leaves both views for frames 12–16: no 3D there, and 3D again from the frame it returns."""
+    source = SyntheticStereo(
+        "src", SyntheticStereo.Params(frames=30, absent=(12, 17)), run=RunContext(out_dir=tmp_path)
+    )
+    source.open()
+    writers = [
+        cv2.VideoWriter(str(tmp_path / f"{side}.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 30.0, (640, 480))
+        for side in ("left", "right")
+    ]
+    for _, packet in source.packets():
+        writers[0].write(packet["frame"].bgr)
+        writers[1].write(packet["right"].bgr)
+    for writer in writers:
+        writer.release()
+    out = tmp_path / "run"
+    code = main(
+        [
+            "run",
+            str(GRAPHS / "capture3d.yaml"),
+            "-i",
+            f"video={tmp_path / 'left.avi'}",
+            "-i",
+            f"right={tmp_path / 'right.avi'}",
+            "-i",
+            f"calibration={tmp_path / 'calibration.yaml'}",
+            "-o",
+            str(out),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    capture = np.load(out / "capture.npz")
+    has_3d = np.isfinite(capture["vertices3d"][:, 0, 0])
+    assert has_3d[:12].all() and not has_3d[12:17].any() and has_3d[17:].all()
+    assert np.nanmean(capture["reprojection_error"][17:]) < 0.3
