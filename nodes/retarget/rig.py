@@ -28,7 +28,7 @@ from scipy.spatial import Delaunay as ScipyDelaunay
 from nodeflow.errors import UserError
 from nodes.retarget import similarity
 from nodes.retarget.head_pose import HeadPose
-from nodes.retarget.rbf import MultiquadricRBF, mean_edge_length
+from nodes.retarget.rbf import MultiquadricRBF, displacement_scale
 from nodes.retarget.surface import SurfacePoints, barycentric, closest_points, project_front, surface_normals
 from nodes.retarget.targets import Target2D, Target3D
 
@@ -208,7 +208,7 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
         normals = surface_normals(surface, target.vertices, target.triangles)
     else:
         rest = mapped
-    scale = mean_edge_length(rest, triangles) / mean_edge_length(src, triangles)
+    scale = displacement_scale(src, triangles, rest, triangles)
     jacobians = rbf.jacobian(src) if displacement == "local" else None
     stable = feature_index[np.asarray(stable_features, np.int64)]
     pose = None

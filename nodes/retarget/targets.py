@@ -10,7 +10,6 @@ it or named, or a mesh (OBJ/PLY/glTF, y up, facing +z) with a landmark map.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 
 import cv2
@@ -57,13 +56,6 @@ class Target3D:
     colours: np.ndarray | None
     name: str
     dims = 3
-
-    @cached_property
-    def edge_length(self) -> float:
-        """Mean edge length of the mesh, model units."""
-        from nodes.retarget.rbf import mean_edge_length
-
-        return mean_edge_length(self.vertices, self.triangles)
 
 
 def default_cartoon(size: int = 512) -> Target2D:
