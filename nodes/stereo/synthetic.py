@@ -20,6 +20,7 @@ from functools import cached_property
 
 import cv2
 import numpy as np
+import triangle
 from scipy.spatial.transform import Rotation
 
 from nodeflow.errors import UserError
@@ -104,10 +105,30 @@ def surrey_face(npz_path: str, photo: np.ndarray, photo_landmarks: np.ndarray) -
         shapes = data["blendshapes"].astype(np.float64)
         names = tuple(str(n) for n in data["blendshape_names"])
         ids = data["ibug_vertex"].astype(np.int64)
+        mouth = data["mouth_loop"].astype(np.int64) if "mouth_loop" in data.files else None
     except (OSError, KeyError, ValueError) as exc:
         raise UserError(f"{npz_path}: not a Surrey Face Model npz ({exc})") from None
+    if mouth is not None:
+        triangles = np.vstack([triangles, close_loop(rest, mouth)])
     uv = _texture_mapping(rest, ids, photo_landmarks)
     return FaceModel(rest, triangles, shapes, names, ids, uv, photo.astype(np.float32))
+
+
+def close_loop(vertices: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """(k, 3) triangles closing the hole bounded by a vertex loop (the SFM's open mouth), facing +z.
+
+    A camera would otherwise see the wall through the mouth, which no face
+    shows; the cap carries the photo's lips and teeth and stretches with them.
+    """
+    outline = vertices[loop, :2]
+    segments = np.column_stack([np.arange(len(loop)), np.roll(np.arange(len(loop)), -1)])
+    cap = triangle.triangulate({"vertices": outline, "segments": segments}, "pQ")
+    if len(cap["vertices"]) != len(loop):
+        raise UserError("the mouth loop could not be closed without new vertices")
+    faces = loop[cap["triangles"]]
+    corners = vertices[faces]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return np.where((normals[:, 2] < 0)[:, None], faces[:, ::-1], faces)
 
 
 @dataclass(frozen=True)

@@ -50,3 +50,21 @@ def test_the_surrey_face_model_can_be_the_face(tmp_path, shared_data):
     assert packets[0]["frame"].gray.std() > 20
     face = packets[0]["truth"].map3d(packets[0]["first_landmarks"].astype(np.float64)[[30, 36, 45]])
     assert np.isfinite(face).all()
+
+
+def test_the_surrey_face_models_open_mouth_is_closed(tmp_path, shared_data):
+    """The SFM has a hole at the mouth; a camera must not see the wall through it."""
+    import igl
+
+    source, packets = _packets(
+        tmp_path, frames=1, noise=0.0, model=str(shared_data / "models3d" / "sfm" / "sfm_3448.npz")
+    )
+    face = source.scene.face
+    data = np.load(shared_data / "models3d" / "sfm" / "sfm_3448.npz")
+    assert len(face.triangles) == len(data["triangles"]) + len(data["mouth_loop"]) - 2
+    normals = igl.per_face_normals(face.rest, face.triangles[len(data["triangles"]) :], np.array([0.0, 0, 1]))
+    assert (normals[:, 2] > 0).all()
+    mouth = packets[0]["first_landmarks"][[62, 66]].mean(axis=0).round().astype(int)
+    wall = source.scene.backgrounds[0][mouth[1], mouth[0]]
+    seen = packets[0]["frame"].bgr[mouth[1], mouth[0]].astype(np.float64)
+    assert np.abs(seen - wall).max() > 5
