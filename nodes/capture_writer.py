@@ -36,11 +36,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
-from nodeflow.ports import Array, Input
+from nodeflow.ports import Input
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_ply
 from nodes.spill import SpillArray, spill_folder, write_npz
-from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, Frame, Mesh
+from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, VERTICES3D, Frame, Mesh
 from nodes.video_out import FrameWriter
 
 
@@ -77,7 +77,7 @@ class CaptureWriter(Node):
     vertices = Input(VERTICES, optional=True, description="tracked vertices, px")
     vertex_error = Input(CONFIDENCE, optional=True, description="per-vertex error against ground truth, px")
     confidence = Input(CONFIDENCE, optional=True, description="per-feature-point tracking confidence")
-    vertices3d = Input(Array(("V", 3), "float32"), optional=True, description="triangulated vertices, mm")
+    vertices3d = Input(VERTICES3D, optional=True, description="triangulated vertices, mm")
     reprojection_error = Input(CONFIDENCE, optional=True, description="per-vertex reprojection error, px")
 
     def open(self) -> None:

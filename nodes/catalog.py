@@ -3,10 +3,11 @@
 from nodes.asm_init import ASMInit
 from nodes.camera_pair import CameraPair
 from nodes.capture_writer import CaptureWriter
+from nodes.cartoon_target import CartoonTarget
 from nodes.deform3d import Deform3D
 from nodes.delaunay import Delaunay
-from nodes.face_targets import CartoonTarget, HeadTarget
 from nodes.feature_vertices import FeatureVertices
+from nodes.head_target import HeadTarget
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
 from nodes.lk_tracker import LKTracker
@@ -22,10 +23,11 @@ from nodes.render2d import Render2D
 from nodes.render3d import Render3D
 from nodes.retarget_writer import RetargetWriter
 from nodes.side_by_side import SideBySide
-from nodes.stereo_nodes import StereoMatch, Triangulate
+from nodes.stereo_match import StereoMatch
 from nodes.synthetic_face import SyntheticFace
 from nodes.synthetic_stereo import SyntheticStereo
 from nodes.tracking_monitor import TrackingMonitor
+from nodes.triangulate import Triangulate
 
 __nodeflow_nodes__ = [
     CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,

@@ -27,16 +27,14 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
-from nodeflow.ports import Array, Input, Output
-from nodes.face_targets import TARGET3D, retarget_code_token
-from nodes.rbf_retarget import DRIVING, HEAD, RIG
+from nodeflow.ports import Input, Output
+from nodes.face_targets import retarget_code_token
 from nodes.retarget import similarity
 from nodes.retarget.rig import Rig
 from nodes.retarget.shell import ShellDeformer
 from nodes.retarget.surface import SurfacePoints
 from nodes.retarget.targets import Target3D
-
-TARGET_VERTICES = Array(("N", 3), "float32")
+from nodes.types import DRIVING, HEAD, RIG, TARGET3D, VERTICES3D
 
 
 class Deform3D(Node):
@@ -54,7 +52,7 @@ class Deform3D(Node):
     rig = Input(RIG, description="the retargeting rig (hold it with @latest)")
     points = Input(DRIVING, description="driving points this frame (V,3), model units")
     head = Input(HEAD, optional=True, description="head similarity (4x4)")
-    vertices = Output(TARGET_VERTICES, description="deformed target vertices (N,3)")
+    vertices = Output(VERTICES3D, description="deformed target vertices (N,3)")
 
     def open(self) -> None:
         self.reset()

@@ -1,20 +1,8 @@
-"""CartoonTarget and HeadTarget: the faces the capture drives (2D image, 3D mesh), emitted once.
+"""What the target nodes (CartoonTarget, HeadTarget) share: emitting a target once, the cache token.
 
-Each loads its target when the graph opens (so a bad file fails before any
-frame is read) and emits it with the first frame; consumers hold it with
-``target.target@latest``. Without files, the generated defaults: the cartoon
-face and the stylised head, both with exact landmarks.
-
-YAML::
-
-    cartoon:
-      type: CartoonTarget
-      params: {image: null, landmarks: null}
-      inputs: {frame: src.frame}
-    head:
-      type: HeadTarget
-      params: {mesh: null, landmarks: null}
-      inputs: {frame: src.frame}
+A target is loaded when the graph opens (so a bad file fails before any
+frame is read) and emitted with the first frame; consumers hold it with
+``target.target@latest``.
 """
 
 from __future__ import annotations
@@ -23,19 +11,11 @@ import json
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
-
 import nodes.retarget as retarget_package
 from nodeflow.cache import file_token
 from nodeflow.node import Node
-from nodeflow.ports import Input, Output, Value
-from nodes.markup import load_markup
-from nodes.retarget.targets import Target2D, Target3D, load_target2d, load_target3d
+from nodeflow.ports import Input
 from nodes.types import FRAME, Frame
-
-TARGET2D = Value(Target2D)
-TARGET3D = Value(Target3D)
-TARGET = Value((Target2D, Target3D))
 
 
 def retarget_code_token(*files: str | None) -> str:
@@ -44,7 +24,9 @@ def retarget_code_token(*files: str | None) -> str:
     return json.dumps([file_token(p) for p in (*files, *modules) if p])
 
 
-class _OnceTarget(Node):
+class OnceTarget(Node):
+    """A node that loads a target in ``open`` (``load()``) and emits it on the first frame."""
+
     frame = Input(FRAME, description="frames (the first one carries the target)")
 
     def open(self) -> None:
@@ -59,41 +41,3 @@ class _OnceTarget(Node):
             return None
         self._sent = True
         return {"target": self._target}
-
-
-class CartoonTarget(_OnceTarget):
-    """A 2D face image with its landmarks (default: the generated cartoon face)."""
-
-    class Params(BaseModel):
-        model_config = ConfigDict(extra="forbid")
-        image: str | None = Field(None, description="target image (null: the generated cartoon)")
-        landmarks: str | None = Field(None, description="its landmarks (.pts/.json/.csv; default: beside it)")
-        markup: str = Field("capture44", description="markup of the capture's feature points")
-
-    target = Output(TARGET2D, description="image (H,W,3) and landmarks (44,2) px")
-
-    def load(self) -> Target2D:
-        return load_target2d(load_markup(self.params.markup), self.params.image, self.params.landmarks)
-
-    def cache_token(self) -> str:
-        return retarget_code_token(self.params.image, self.params.landmarks)
-
-
-class HeadTarget(_OnceTarget):
-    """A 3D face mesh with a landmark map (default: the generated stylised head)."""
-
-    class Params(BaseModel):
-        model_config = ConfigDict(extra="forbid")
-        mesh: str | None = Field(None, description="OBJ/PLY/glTF, y up, facing +z (null: default head)")
-        landmarks: str | None = Field(None, description="landmark map: the vertex of each iBUG landmark")
-        vertices: int = Field(5000, ge=500, le=100000, description="vertex count of the default head")
-        markup: str = Field("capture44", description="markup of the capture's feature points")
-
-    target = Output(TARGET3D, description="vertices (N,3), triangles (F,3), landmarks (44,3)")
-
-    def load(self) -> Target3D:
-        p = self.params
-        return load_target3d(load_markup(p.markup), p.mesh, p.landmarks, p.vertices)
-
-    def cache_token(self) -> str:
-        return retarget_code_token(self.params.mesh, self.params.landmarks)

@@ -28,13 +28,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.deform3d import TARGET_VERTICES
-from nodes.face_targets import TARGET3D
 from nodes.retarget.gltf import write_morph_animation
 from nodes.retarget.mesh_io import write_obj, write_ply
 from nodes.retarget.targets import Target3D
 from nodes.spill import SpillArray, spill_folder, write_npz
-from nodes.types import FRAME, Frame
+from nodes.types import FRAME, TARGET3D, VERTICES3D, Frame
 
 
 class Mesh3DWriter(Node):
@@ -52,7 +50,7 @@ class Mesh3DWriter(Node):
 
     frame = Input(FRAME, description="every frame")
     target = Input(TARGET3D, description="the 3D target (hold it with @latest)")
-    vertices = Input(TARGET_VERTICES, optional=True, description="deformed vertices this frame")
+    vertices = Input(VERTICES3D, optional=True, description="deformed vertices this frame")
 
     def open(self) -> None:
         self._frames = SpillArray(spill_folder(self.run.out_dir), np.float32)

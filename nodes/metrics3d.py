@@ -26,8 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 from nodes.metrics import ErrorHistogram
-from nodes.stereo_nodes import VERTICES3D
-from nodes.types import CONFIDENCE, MESH, Mesh
+from nodes.types import CONFIDENCE, MESH, VERTICES3D, Mesh
 
 
 class Metrics3D(Node):

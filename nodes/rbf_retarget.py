@@ -33,17 +33,14 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
-from nodeflow.ports import Array, Input, Output, Value
-from nodes.face_targets import TARGET, retarget_code_token
+from nodeflow.ports import Array, Input, Output
+from nodes.face_targets import retarget_code_token
 from nodes.markup import load_markup
 from nodes.retarget.rig import Rig, build_rig
 from nodes.retarget.targets import Target2D, Target3D
-from nodes.types import FRAME, MESH, Frame, Mesh
+from nodes.types import DRIVING, FRAME, HEAD, MESH, RIG, TARGET, Frame, Mesh
 
-RIG = Value(Rig)
 SOURCE_VERTICES = Array(("V", "D"))
-DRIVING = Array(("V", "D"), "float64")
-HEAD = Array(("K", "K"), "float64")
 
 
 class RBFRetarget(Node):

@@ -28,16 +28,12 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
-from nodeflow.ports import Array, Input, Output
-from nodes.face_targets import TARGET2D
-from nodes.rbf_retarget import DRIVING, HEAD, RIG
+from nodeflow.ports import Input, Output
 from nodes.retarget.rig import Rig
 from nodes.retarget.targets import Target2D
 from nodes.retarget.warp2d import PiecewiseAffineWarp
-from nodes.types import FRAME, Frame
+from nodes.types import DRIVING, FRAME, HEAD, IMAGE, RIG, TARGET2D, Frame
 from nodes.video_out import FrameWriter
-
-IMAGE = Array(("H", "W", 3), "uint8")
 
 
 class Render2D(Node):

@@ -23,11 +23,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.deform3d import TARGET_VERTICES
-from nodes.face_targets import TARGET3D
-from nodes.render2d import IMAGE
 from nodes.retarget.targets import Target3D
-from nodes.types import FRAME, Frame
+from nodes.types import FRAME, IMAGE, TARGET3D, VERTICES3D, Frame
 from nodes.video_out import FrameWriter
 
 
@@ -53,7 +50,7 @@ class Render3D(Node):
 
     frame = Input(FRAME, description="the source frames (timing)")
     target = Input(TARGET3D, description="the 3D target (hold it with @latest)")
-    vertices = Input(TARGET_VERTICES, optional=True, description="deformed vertices this frame")
+    vertices = Input(VERTICES3D, optional=True, description="deformed vertices this frame")
     image = Output(IMAGE, description="the rendered frame (H,W,3) BGR")
 
     def open(self) -> None:

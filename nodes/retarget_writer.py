@@ -26,10 +26,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.rbf_retarget import DRIVING, HEAD, RIG
 from nodes.retarget.rig import Rig
 from nodes.spill import SpillArray, spill_folder, write_npz
-from nodes.types import FRAME, Frame
+from nodes.types import DRIVING, FRAME, HEAD, RIG, Frame
 
 
 def head_columns(head: np.ndarray) -> list[float]:

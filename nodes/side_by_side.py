@@ -22,8 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.capture_writer import draw_mesh
-from nodes.render2d import IMAGE
-from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
+from nodes.types import FRAME, IMAGE, MESH, VERTICES, Frame, Mesh
 from nodes.video_out import FrameWriter
 
 

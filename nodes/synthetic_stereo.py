@@ -26,7 +26,6 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
-from nodes.stereo.calibration import StereoCalibration
 from nodes.stereo.render import project
 from nodes.stereo.synthetic import (
     StereoMotion,
@@ -37,9 +36,7 @@ from nodes.stereo.synthetic import (
     surrey_face,
 )
 from nodes.synthetic_face import load_face
-from nodes.types import FRAME, Frame
-
-CALIBRATION = Value(StereoCalibration)
+from nodes.types import CALIBRATION, FRAME, Frame
 
 
 class SyntheticStereo(Source):

@@ -61,7 +61,7 @@ def test_rectification_round_trips_points():
 def test_the_node_matches_again_when_a_new_left_mesh_arrives(pair):
     from dataclasses import replace
 
-    from nodes.stereo_nodes import StereoMatch
+    from nodes.stereo_match import StereoMatch
     from nodes.types import Frame
 
     left, right, mesh, calibration, _ = pair
