@@ -1,4 +1,4 @@
-"""Small vectorised 2D geometry helpers shared by the mesh nodes."""
+"""Small vectorised geometry helpers shared by the mesh nodes: 2D areas, pinhole projection."""
 
 from __future__ import annotations
 
@@ -15,3 +15,18 @@ def signed_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     v = np.asarray(vertices, np.float64)
     a, b, c = v[triangles[:, 0]], v[triangles[:, 1]], v[triangles[:, 2]]
     return 0.5 * cross2(b - a, c - a)
+
+
+def project(k: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(n, 2) pixels of camera-frame points (n, 3) by intrinsics ``k`` (3, 3) (integer = pixel centre)."""
+    p = np.asarray(points, np.float64)
+    return p[:, :2] / p[:, 2:3] @ k[:2, :2].T + k[:2, 2]
+
+
+def project_with_jacobian(p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (n, 2) of points (n, 3) by a (3, 4) projection matrix, and d(pixel)/d(point) (n, 2, 3)."""
+    h = x @ p[:, :3].T + p[:, 3]
+    z = h[:, 2:3]
+    uv = h[:, :2] / z
+    jac = (p[None, :2, :3] - uv[:, :, None] * p[None, 2:3, :3]) / z[:, :, None]
+    return uv, jac

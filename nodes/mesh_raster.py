@@ -57,6 +57,7 @@ def barycentric(xy: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """(N, 3) barycentric coordinates of (N, 2) points in (N, 3, 2) triangles."""
     a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
     area = cross2(b - a, c - a)
+    area = np.where(np.abs(area) > 1e-12, area, 1e-12)
     l1 = cross2(xy - a, c - a) / area
     l2 = cross2(b - a, xy - a) / area
     return np.stack([1 - l1 - l2, l1, l2], axis=1)
@@ -79,7 +80,7 @@ def pixel_table(vertices: np.ndarray, triangles: np.ndarray, shape: tuple[int, i
     try:
         tri = Triangulation(v[:, 0], v[:, 1], triangles).get_trifinder()(gx, gy)
     except RuntimeError:
-        tri = _rasterise(v, triangles, (x0, y0, x1, y1))[::step, ::step].ravel()
+        tri = triangle_labels(v, triangles, (x0, y0, x1, y1))[::step, ::step].ravel()
     keep = tri >= 0
     xy = np.c_[gx[keep], gy[keep]]
     tri = tri[keep].astype(np.int64)
@@ -93,14 +94,21 @@ def pixel_table(vertices: np.ndarray, triangles: np.ndarray, shape: tuple[int, i
     return PixelTable(xy, tri, bary, counts, interpolation)
 
 
-def _rasterise(v: np.ndarray, triangles: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-    """Triangle label per pixel of ``box`` for a folded mesh (later triangles win), -1 outside."""
+def triangle_labels(vertices: np.ndarray, triangles: np.ndarray, box: tuple[int, int, int, int],
+                    order: np.ndarray | None = None) -> np.ndarray:
+    """(y1 − y0 + 1, x1 − x0 + 1) int32 triangle index per pixel of ``box`` (x0, y0, x1, y1 inclusive).
+
+    Triangles are drawn in ``order`` (default: index order; a triangle left
+    out is not drawn), later ones over earlier ones (``cv2.fillConvexPoly``,
+    1/16 px vertex precision); −1 where none is.
+    """
     x0, y0, x1, y1 = box
     labels = np.full((y1 - y0 + 1, x1 - x0 + 1), -1, np.int32)
     shift = 4
-    corners = np.rint((v[triangles] - [x0, y0]) * (1 << shift)).astype(np.int32)
-    for index, poly in enumerate(corners):
-        cv2.fillConvexPoly(labels, poly, int(index), lineType=cv2.LINE_8, shift=shift)
+    corners = np.asarray(vertices, np.float64)[triangles] - [x0, y0]
+    corners = np.rint(corners * (1 << shift)).astype(np.int32)
+    for index in range(len(triangles)) if order is None else order:
+        cv2.fillConvexPoly(labels, corners[index], int(index), lineType=cv2.LINE_8, shift=shift)
     return labels
 
 

@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
-from nodes.stereo.render import project
+from nodes.geometry import project
 from nodes.stereo.synthetic import (
     StereoMotion,
     StereoScene,

@@ -17,6 +17,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from nodes.geometry import project_with_jacobian
 from nodes.markup import load_markup
 from nodes.retarget.rbf import MultiquadricRBF
 from nodes.retarget.similarity import fit_similarity
@@ -24,16 +25,6 @@ from nodes.retarget.surface import project_front
 from nodes.retarget.targets import load_target3d
 
 EYE_CORNERS = (19, 25)
-
-
-def _projection_jacobian(points: np.ndarray, focal: float) -> np.ndarray:
-    """(n, 2, 3) d(pixel)/d(camera point) of a pinhole camera at camera-frame points (n, 3)."""
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    jac = np.zeros((len(points), 2, 3))
-    jac[:, 0, 0] = jac[:, 1, 1] = focal / z
-    jac[:, 0, 2] = -focal * x / z**2
-    jac[:, 1, 2] = -focal * y / z**2
-    return jac
 
 
 class HeadPose:
@@ -51,7 +42,7 @@ class HeadPose:
     def __init__(self, first: np.ndarray, feature_index: np.ndarray, stable: np.ndarray, centre: np.ndarray,
                  focal: float):
         first = np.asarray(first, np.float64)
-        self.first, self.stable, self.focal = first, np.asarray(stable), float(focal)
+        self.first, self.stable = first, np.asarray(stable)
         self.k = np.array([[focal, 0, centre[0]], [0, focal, centre[1]], [0, 0, 1.0]])
         generic = load_target3d(load_markup("capture44"), vertices=2000)
         features = first[feature_index]
@@ -63,12 +54,13 @@ class HeadPose:
         depth = surface.positions(generic.vertices, generic.triangles)[:, 2]
         mean = first.mean(axis=0)
         self.model = np.column_stack([(first - mean) * scale, -(depth - depth.mean())])
-        distance = self.focal * scale
+        distance = focal * scale
         guess = np.array([(mean[0] - centre[0]) * distance / focal, (mean[1] - centre[1]) * distance / focal,
                           distance])
         self.pose0 = self._solve(first, np.zeros(3), guess)
         self.last = self.pose0
-        self.e0 = self._expression(first, self.pose0)
+        self.e0, projected0, self._basis0 = self._fit(first, self.pose0)
+        self._rigid0 = projected0[self.stable]
 
     def _solve(self, vertices: np.ndarray, rvec: np.ndarray,
                tvec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -78,21 +70,23 @@ class HeadPose:
                                 useExtrinsicGuess=True, flags=cv2.SOLVEPNP_ITERATIVE)
         return (r.ravel(), t.ravel()) if ok else (rvec, tvec)
 
-    def _camera(self, pose: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    def _fit(self, vertices: np.ndarray,
+             pose: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The rigid head at ``pose`` against the vertices (V, 2).
+
+        Returns
+        -------
+        expression : (V, 2) float64, mm — in-face-plane displacements that explain the offsets
+        projected : (V, 2) float64, px — where the rigid head puts the vertices
+        basis : (V, 2, 2) float64 — px per mm of in-face-plane displacement, at this pose
+        """
         rotation = cv2.Rodrigues(pose[0])[0]
-        return self.model @ rotation.T + pose[1], rotation
-
-    def _project(self, points: np.ndarray) -> np.ndarray:
-        return points[:, :2] / points[:, 2:3] * self.focal + self.k[:2, 2]
-
-    def _expression(self, vertices: np.ndarray, pose: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-        """(V, 2) in-face-plane displacements (mm) that explain the offsets from the rigid head."""
-        points, rotation = self._camera(pose)
-        residual = vertices - self._project(points)
-        basis = _projection_jacobian(points, self.focal) @ rotation[:, :2]
+        projected, jacobian = project_with_jacobian(self.k @ np.hstack([rotation, pose[1].reshape(3, 1)]),
+                                                    self.model)
+        basis = jacobian[:, :, :2]
         normal = np.einsum("nki,nkj->nij", basis, basis) + 1e-9 * np.eye(2)
-        rhs = np.einsum("nki,nk->ni", basis, residual)
-        return np.linalg.solve(normal, rhs[..., None])[..., 0]
+        rhs = np.einsum("nki,nk->ni", basis, vertices - projected)
+        return np.linalg.solve(normal, rhs[..., None])[..., 0], projected, basis
 
     def frontal(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The vertices (V, 2) with the head back at its first pose, and the head's image similarity (3, 3).
@@ -105,9 +99,6 @@ class HeadPose:
         v = np.asarray(vertices, np.float64)
         pose = self._solve(v, *self.last)
         self.last = pose
-        change = self._expression(v, pose) - self.e0
-        points0, rotation0 = self._camera(self.pose0)
-        moved = np.einsum("nij,nj->ni", _projection_jacobian(points0, self.focal) @ rotation0[:, :2], change)
-        rigid0 = self._project(points0)[self.stable]
-        rigid = self._project(self._camera(pose)[0])[self.stable]
-        return self.first + moved, fit_similarity(rigid0, rigid)
+        expression, projected, _ = self._fit(v, pose)
+        moved = np.einsum("nij,nj->ni", self._basis0, expression - self.e0)
+        return self.first + moved, fit_similarity(self._rigid0, projected[self.stable])

@@ -4,7 +4,7 @@ Each output pixel inside a displaced triangle takes the colour of the point
 with the same barycentric coordinates in the rest triangle (bilinear
 interpolation, ``cv2.remap``); pixels outside the mesh keep the image. Per
 frame: the displaced triangles are rasterised into a triangle-id image
-(``cv2.fillConvexPoly``, only over the mesh's bounding box), the inverse
+(:func:`nodes.mesh_raster.triangle_labels`, only over the mesh's bounding box), the inverse
 affine maps of all triangles are solved together, each pixel looks up its
 triangle's map (pixels outside the mesh an identity), and one remap does the rest.
 """
@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
+from nodes.mesh_raster import triangle_labels
 
 
 def inverse_affines(displaced: np.ndarray, rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -64,10 +65,7 @@ class PiecewiseAffineWarp:
         out = self.image.copy()
         if x1 <= x0 or y1 <= y0:
             return out
-        ids = np.full((y1 - y0, x1 - x0), -1, np.int32)
-        corners = np.round((vertices[self.triangles] - [x0, y0]) * 16).astype(np.int32)
-        for i, tri in enumerate(corners):
-            cv2.fillConvexPoly(ids, tri, i, lineType=cv2.LINE_8, shift=4)
+        ids = triangle_labels(vertices, self.triangles, (x0, y0, x1 - 1, y1 - 1))
         maps = np.concatenate([inverse_affines(vertices, self.rest, self.triangles).reshape(-1, 6),
                                [[1, 0, 0, 0, 1, 0]]]).astype(np.float32)
         ids[ids < 0] = len(self.triangles)

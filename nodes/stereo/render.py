@@ -3,7 +3,7 @@
 Used by SyntheticStereo, whose ground truth must agree with its pictures:
 vertices in the camera frame (mm, x right, y down, z forward) are projected
 by K; the front-facing triangles are drawn far to near into a triangle-id
-image (``cv2.fillConvexPoly``, 1/16 px vertex precision); each covered pixel
+image (:func:`nodes.mesh_raster.triangle_labels`); each covered pixel
 gets perspective-correct barycentric coordinates in its triangle, hence
 texture coordinates, and one bilinear ``cv2.remap`` of the texture colours
 it. Pixels that no triangle covers show the background.
@@ -17,23 +17,8 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
-
-
-def project(k: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """(n, 2) pixels of camera-frame points (n, 3) (OpenCV convention: integer = pixel centre)."""
-    p = np.asarray(points, np.float64)
-    return p[:, :2] / p[:, 2:3] @ k[:2, :2].T + k[:2, 2]
-
-
-def screen_barycentric(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """(n, 3) screen-space barycentric coordinates of pixels (n, 2) in triangles (n, 3, 2)."""
-    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-    v0, v1, v2 = b - a, c - a, points - a
-    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
-    den = np.where(np.abs(den) > 1e-12, den, 1e-12)
-    u = (v2[:, 0] * v1[:, 1] - v1[:, 0] * v2[:, 1]) / den
-    v = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / den
-    return np.column_stack([1 - u - v, u, v])
+from nodes.geometry import project
+from nodes.mesh_raster import barycentric, triangle_labels
 
 
 def perspective_weights(screen: np.ndarray, depths: np.ndarray) -> np.ndarray:
@@ -70,14 +55,11 @@ def rasterise(k: np.ndarray, vertices: np.ndarray, triangles: np.ndarray, size: 
     front = np.einsum("fd,fd->f", normals, corners3d.mean(axis=1)) < 0
     order = np.flatnonzero(front)
     order = order[np.argsort(-corners3d[order, :, 2].mean(axis=1))]
-    ids = np.full((h, w), -1, np.int32)
-    fixed = np.round(px[triangles] * 16).astype(np.int32)
-    for f in order:
-        cv2.fillConvexPoly(ids, fixed[f], int(f), lineType=cv2.LINE_8, shift=4)
+    ids = triangle_labels(px, triangles, (0, 0, w - 1, h - 1), order)
     pixels = np.flatnonzero(ids.ravel() >= 0)
     tri = ids.ravel()[pixels]
     xy = np.column_stack([pixels % w, pixels // w]).astype(np.float64)
-    screen = screen_barycentric(xy, px[triangles[tri]])
+    screen = barycentric(xy, px[triangles[tri]])
     weights = perspective_weights(screen, v[triangles[tri], 2])
     return Fragments(ids, weights, pixels)
 

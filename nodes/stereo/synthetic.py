@@ -24,10 +24,12 @@ import triangle
 from scipy.spatial.transform import Rotation
 
 from nodeflow.errors import UserError
+from nodes.geometry import project
+from nodes.mesh_raster import barycentric
 from nodes.retarget.head3d import stylised_head
 from nodes.retarget.rbf import MultiquadricRBF
 from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.render import Fragments, perspective_weights, project, rasterise, screen_barycentric, shade
+from nodes.stereo.render import Fragments, perspective_weights, rasterise, shade
 
 
 @dataclass(frozen=True)
@@ -271,7 +273,7 @@ class StereoTruth:
         tri = self.anchor.triangle[rows, cols].astype(np.int64)
         first = self.scene.camera_vertices(0)
         corners = first[self.scene.face.triangles[np.maximum(tri, 0)]]
-        screen = screen_barycentric(
+        screen = barycentric(
             p, project(self.scene.calibration.K1, corners.reshape(-1, 3)).reshape(-1, 3, 2)
         )
         weights = perspective_weights(screen, corners[:, :, 2])

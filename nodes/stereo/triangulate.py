@@ -12,16 +12,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from nodes.geometry import project_with_jacobian
 from nodes.stereo.calibration import StereoCalibration
-
-
-def _project(p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (n, 2) of points (n, 3) by a (3, 4) matrix, and their Jacobians (n, 2, 3)."""
-    h = x @ p[:, :3].T + p[:, 3]
-    z = h[:, 2:3]
-    uv = h[:, :2] / z
-    jac = (p[None, :2, :3] - uv[:, :, None] * p[None, 2:3, :3]) / z[:, :, None]
-    return uv, jac
 
 
 def triangulate(
@@ -42,15 +34,15 @@ def triangulate(
     h = cv2.triangulatePoints(p1, p2, a[ok].T.astype(np.float64), b[ok].T.astype(np.float64))
     x = (h[:3] / h[3]).T
     for _ in range(refine):
-        uv1, j1 = _project(p1, x)
-        uv2, j2 = _project(p2, x)
+        uv1, j1 = project_with_jacobian(p1, x)
+        uv2, j2 = project_with_jacobian(p2, x)
         r = np.concatenate([uv1 - a[ok], uv2 - b[ok]], axis=1)
         jac = np.concatenate([j1, j2], axis=1)
         normal = np.einsum("nki,nkj->nij", jac, jac)
         rhs = np.einsum("nki,nk->ni", jac, r)
         x -= np.linalg.solve(normal, rhs[..., None])[..., 0]
-    uv1, _ = _project(p1, x)
-    uv2, _ = _project(p2, x)
+    uv1, _ = project_with_jacobian(p1, x)
+    uv2, _ = project_with_jacobian(p2, x)
     out[ok] = x
     error[ok] = 0.5 * (np.linalg.norm(uv1 - a[ok], axis=1) + np.linalg.norm(uv2 - b[ok], axis=1))
     return out, error

@@ -125,7 +125,8 @@ def test_a_3d_capture_retargets_onto_itself_with_either_correspondence():
 
 def test_pose3d_keeps_head_turns_out_of_the_expression():
     """A 3D head turning up to 15° with no expression: the cartoon should not move but as a whole."""
-    from nodes.stereo.render import project, rasterise
+    from nodes.geometry import project
+    from nodes.stereo.render import rasterise
     from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
     from nodes.synthetic_face import load_face
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from nodes.delaunay import build_mesh
+from nodes.geometry import project
 from nodes.markup import load_markup
 from nodes.stereo.match import Rectifier, match_points
-from nodes.stereo.render import project
 from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
 from nodes.synthetic_face import load_face
 

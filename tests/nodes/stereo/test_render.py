@@ -5,7 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from nodes.stereo.render import project, rasterise, shade
+from nodes.geometry import project
+from nodes.stereo.render import rasterise, shade
 
 
 def _plane_mesh(n: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from nodeflow.node import RunContext
+from nodes.geometry import project
 from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.render import project
 from nodes.synthetic_stereo import SyntheticStereo
 
 

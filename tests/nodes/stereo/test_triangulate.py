@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nodes.stereo.render import project
+from nodes.geometry import project
 from nodes.stereo.synthetic import rig_calibration
 from nodes.stereo.triangulate import triangulate
 
