@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from nodes.mesh_raster import sample_bilinear, triangle_labels
 from nodes.stereo.calibration import StereoCalibration
 
 
@@ -82,20 +83,19 @@ class Rectifier:
 
 
 def _bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    return cv2.remap(
-        image, x.astype(np.float32), y.astype(np.float32), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    )
+    """Bilinear samples of a (H, W) float32 image at positions x, y (any equal shapes); that shape."""
+    return sample_bilinear(image, np.column_stack([x.ravel(), y.ravel()]))[:, 0].reshape(x.shape)
 
 
 def _masked_zncc(template: np.ndarray, windows: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """ZNCC of one template (h, w) with windows (k, h, w) over the mask (h, w) weights."""
-    m = mask / max(mask.sum(), 1e-9)
-    t = template - np.sum(template * m)
-    tn = np.sqrt(np.sum(t * t * m))
-    wm = np.sum(windows * m, axis=(1, 2), keepdims=True)
-    w = windows - wm
-    wn = np.sqrt(np.sum(w * w * m, axis=(1, 2)))
-    return np.sum(w * t * m, axis=(1, 2)) / np.maximum(tn * wn, 1e-9)
+    """(..., k) ZNCC of templates (..., h, w) with windows (..., k, h, w) over mask weights (..., h, w)."""
+    m = mask / np.maximum(mask.sum(axis=(-2, -1), keepdims=True), 1e-9)
+    t = template - np.sum(template * m, axis=(-2, -1), keepdims=True)
+    tn = np.sqrt(np.sum(t * t * m, axis=(-2, -1)))[..., None]
+    m, t = m[..., None, :, :], t[..., None, :, :]
+    w = windows - np.sum(windows * m, axis=(-2, -1), keepdims=True)
+    wn = np.sqrt(np.sum(w * w * m, axis=(-2, -1)))
+    return np.sum(w * t * m, axis=(-2, -1)) / np.maximum(tn * wn, 1e-9)
 
 
 def match_points(
@@ -115,34 +115,23 @@ def match_points(
     right = rect.image(right_gray.astype(np.float32), 1)
     pts = rect.to_rectified(points, 0)
     h, w = left.shape
-    face = np.zeros((h, w), np.float32)
-    fixed = np.round(pts[triangles] * 16).astype(np.int32)
-    for tri in fixed:
-        cv2.fillConvexPoly(face, tri, 1.0, lineType=cv2.LINE_8, shift=4)
+    face = (triangle_labels(pts, triangles, (0, 0, w - 1, h - 1)) >= 0).astype(np.float32)
     focal_baseline = abs(rect.p2[0, 3])
     d_lo, d_hi = focal_baseline / depth_range[1], focal_baseline / depth_range[0]
     offsets = np.arange(-half, half + 1, dtype=np.float64)
     gy, gx = np.meshgrid(offsets, offsets, indexing="ij")
     disparity = np.zeros(len(pts))
     score = np.full(len(pts), -1.0)
-    templates, masks = [], []
-    for x, y in pts:
-        xs, ys = x + gx, y + gy
-        templates.append(_bilinear(left, xs, ys))
-        masks.append(np.maximum(_bilinear(face, xs, ys), 0.0))
+    xs, ys = pts[:, 0, None, None] + gx[None], pts[:, 1, None, None] + gy[None]
+    templates = _bilinear(left, xs, ys)
+    masks = np.maximum(_bilinear(face, xs, ys), 0.0)
     candidates = np.arange(np.floor(d_lo), np.ceil(d_hi) + 1)
 
     def search(i: int, values: np.ndarray) -> tuple[float, float]:
         x, y = pts[i]
         xs = (x - values)[:, None, None] + gx[None]
-        windows = _bilinear(
-            right,
-            xs.reshape(len(values) * (2 * half + 1), -1),
-            np.broadcast_to(y + gy[None], xs.shape).reshape(len(values) * (2 * half + 1), -1),
-        )
-        scores = _masked_zncc(
-            templates[i], windows.reshape(len(values), 2 * half + 1, 2 * half + 1), masks[i]
-        )
+        windows = _bilinear(right, xs, np.broadcast_to(y + gy[None], xs.shape))
+        scores = _masked_zncc(templates[i], windows, masks[i])
         best = int(np.argmax(scores))
         return float(values[best]), float(scores[best])
 
@@ -158,7 +147,7 @@ def match_points(
             break
         for i in bad:
             disparity[i], score[i] = search(i, medians[i] + np.arange(-3.0, 3.5, 0.5))
-    disparity, score = _refine(left, right, pts, disparity, templates, masks, gx, gy, iterations)
+    disparity, score = _refine(right, pts, disparity, templates, masks, gx, gy, iterations)
     matched = np.column_stack([pts[:, 0] - disparity, pts[:, 1]])
     return MatchResult(rect.from_rectified(matched, 1), disparity, score)
 
@@ -174,12 +163,11 @@ def _neighbours(triangles: np.ndarray, n: int) -> list[np.ndarray]:
 
 
 def _refine(
-    left: np.ndarray,
     right: np.ndarray,
     pts: np.ndarray,
     disparity: np.ndarray,
-    templates: list,
-    masks: list,
+    templates: np.ndarray,
+    masks: np.ndarray,
     gx: np.ndarray,
     gy: np.ndarray,
     iterations: int,
@@ -189,21 +177,18 @@ def _refine(
     Unknowns per point: the disparity, its slope across the window in x and y
     (a slanted surface: the face's sides), and the right view's gain and offset.
     """
-    t = np.stack(templates).astype(np.float64)
-    m = np.stack(masks).astype(np.float64)
+    t = templates.astype(np.float64)
+    m = masks.astype(np.float64)
     n = len(pts)
     params = np.zeros((n, 5))
     params[:, 0], params[:, 3] = disparity, 1.0
     grad_x = cv2.Sobel(right, cv2.CV_32F, 1, 0, ksize=1, scale=0.5)
-    ys = (pts[:, 1][:, None, None] + gy[None]).reshape(n, -1)
+    ys = np.broadcast_to(pts[:, 1, None, None] + gy[None], t.shape)
 
     def sample(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         shift = p[:, 0, None, None] + p[:, 1, None, None] * gx[None] + p[:, 2, None, None] * gy[None]
-        xs = (pts[:, 0, None, None] + gx[None] - shift).reshape(n, -1)
-        return (
-            _bilinear(right, xs, ys).reshape(t.shape).astype(np.float64),
-            -_bilinear(grad_x, xs, ys).reshape(t.shape).astype(np.float64),
-        )
+        xs = pts[:, 0, None, None] + gx[None] - shift
+        return _bilinear(right, xs, ys).astype(np.float64), -_bilinear(grad_x, xs, ys).astype(np.float64)
 
     for _ in range(iterations):
         values, slope = sample(params)
@@ -219,5 +204,5 @@ def _refine(
         step[:, 1:3] = np.clip(step[:, 1:3], -0.2, 0.2)
         params += step
     values, _ = sample(params)
-    score = np.array([_masked_zncc(t[i], values[i][None], m[i])[0] for i in range(n)])
+    score = _masked_zncc(t, values[:, None], m)[:, 0]
     return params[:, 0], score
