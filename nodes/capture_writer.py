@@ -39,7 +39,7 @@ from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_ply
-from nodes.spill import SpillArray, spill_folder, write_npz
+from nodes.spill import OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, VERTICES3D, Frame, Mesh
 from nodes.video_out import FrameWriter
 
@@ -56,6 +56,10 @@ def draw_mesh(bgr: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
         for x, y in np.rint(np.asarray(features) * (1 << shift)).astype(np.int32):
             cv2.circle(out, (int(x), int(y)), 2 << shift, (40, 40, 255), -1, cv2.LINE_AA, shift)
     return out
+
+
+# Per-frame arrays that are in capture.npz only when their inputs are connected.
+OPTIONAL = ("vertex_error", "feature_confidence", "vertices3d", "reprojection_error")
 
 
 class CaptureWriter(Node):
@@ -83,16 +87,11 @@ class CaptureWriter(Node):
     def open(self) -> None:
         folder = spill_folder(self.run.out_dir)
         self._vertices = SpillArray(folder, np.float32)
-        self._errors = SpillArray(folder, np.float32)
-        self._confidence = SpillArray(folder, np.float32)
-        self._points3d = SpillArray(folder, np.float32)
-        self._reprojection = SpillArray(folder, np.float32)
-        self._has_3d = False
+        self._optional = {name: OptionalRows(folder) for name in OPTIONAL}
         self._source = FrameWriter(self.run, self.params.source_video)
+        self._overlay = FrameWriter(self.run, self.params.video)
         self._meta: list[tuple[int, float, int, bool]] = []
-        self._has_errors = self._has_confidence = False
         self._mesh: Mesh | None = None
-        self._video: cv2.VideoWriter | None = None
         self._csv_file = None
         self._csv = None
         if self.params.csv:
@@ -109,10 +108,6 @@ class CaptureWriter(Node):
         if mesh is not None and self._mesh is None:
             for _ in range(len(self._meta)):
                 self._vertices.append(np.full((mesh.n_vertices, 2), np.nan, np.float32))
-                self._errors.append(np.full(mesh.n_vertices, np.nan, np.float32))
-                self._confidence.append(np.full(len(mesh.feature_index), np.nan, np.float32))
-                self._points3d.append(np.full((mesh.n_vertices, 3), np.nan, np.float32))
-                self._reprojection.append(np.full(mesh.n_vertices, np.nan, np.float32))
         if mesh is not None:
             if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
                 raise UserError(f"the mesh changed from {self._mesh.n_vertices} to {mesh.n_vertices} "
@@ -120,22 +115,16 @@ class CaptureWriter(Node):
             self._mesh = mesh
         valid = vertices is not None and mesh is not None
         if self._mesh is not None:
-            n, h = self._mesh.n_vertices, len(self._mesh.feature_index)
-            self._vertices.append(vertices if valid else np.full((n, 2), np.nan, np.float32))
-            self._errors.append(vertex_error if valid and vertex_error is not None
-                                else np.full(n, np.nan, np.float32))
-            self._confidence.append(confidence if valid and confidence is not None
-                                    else np.full(h, np.nan, np.float32))
-            stereo = valid and vertices3d is not None
-            self._points3d.append(vertices3d if stereo else np.full((n, 3), np.nan, np.float32))
-            self._reprojection.append(reprojection_error if stereo and reprojection_error is not None
-                                      else np.full(n, np.nan, np.float32))
-            self._has_3d |= stereo
-            if stereo and self.params.mesh3d:
-                path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
-                write_ply(path, vertices3d, self._mesh.triangles, None)
-            self._has_errors |= valid and vertex_error is not None
-            self._has_confidence |= valid and confidence is not None
+            missing = np.full((self._mesh.n_vertices, 2), np.nan, np.float32)
+            self._vertices.append(vertices if valid else missing)
+        stereo = valid and vertices3d is not None
+        rows = {"vertex_error": vertex_error, "feature_confidence": confidence, "vertices3d": vertices3d,
+                "reprojection_error": reprojection_error if stereo else None}
+        for name, row in rows.items():
+            self._optional[name].append(row if valid else None)
+        if stereo and self.params.mesh3d:
+            path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
+            write_ply(path, vertices3d, self._mesh.triangles, None)
         self._meta.append((frame.index, frame.time_s, timestamp, bool(valid)))
         features = vertices[self._mesh.feature_index] if valid else None
         if self._csv is not None:
@@ -143,24 +132,19 @@ class CaptureWriter(Node):
             self._csv.writerow([frame.index, f"{frame.time_s:.6f}", int(valid), *cells])
             self._csv_file.flush()
         if self.params.video:
-            if self._video is None:
-                h, w = frame.shape
-                path = self.run.output_path(self.params.video)
-                self._video = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), frame.fps, (w, h))
             if valid:
                 img = draw_mesh(frame.bgr, vertices, self._mesh.triangles, features)
             else:
                 img = frame.bgr.copy()
                 cv2.putText(img, "no face", (12, 32), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (40, 40, 255), 2,
                             cv2.LINE_AA)
-            self._video.write(img)
+            self._overlay.write(img, frame.index, frame.fps)
 
     def close(self) -> None:
         if getattr(self, "_vertices", None) is None:
             return
         try:
-            if self._video is not None:
-                self._video.release()
+            self._overlay.close()
             self._source.close()
             if self._csv_file is not None:
                 self._csv_file.close()
@@ -175,16 +159,12 @@ class CaptureWriter(Node):
                                   feature_index=self._mesh.feature_index)
                     spilled = {"vertices": (self._vertices, None),
                                "feature_points": (self._vertices, self._mesh.feature_index)}
-                    if self._has_errors:
-                        spilled["vertex_error"] = (self._errors, None)
-                    if self._has_confidence:
-                        spilled["feature_confidence"] = (self._confidence, None)
-                    if self._has_3d:
-                        spilled["vertices3d"] = (self._points3d, None)
-                        spilled["reprojection_error"] = (self._reprojection, None)
+                    spilled.update({name: (rows.spill, None) for name, rows in self._optional.items()
+                                    if rows.spill is not None})
                 write_npz(self.run.output_path(self.params.npz), arrays, spilled)
                 self.run.report.append(f"capture: {int(valid.sum())} of {len(valid)} frames valid")
         finally:
-            for spill in (self._vertices, self._errors, self._confidence, self._points3d, self._reprojection):
-                spill.close()
+            self._vertices.close()
+            for rows in self._optional.values():
+                rows.close()
             self._vertices = None

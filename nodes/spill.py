@@ -83,6 +83,37 @@ class SpillArray:
         self.path.unlink(missing_ok=True)
 
 
+class OptionalRows:
+    """Per-frame rows of a quantity that may be missing: nothing is spilled until its first row.
+
+    Then NaN rows stand for the frames before it, and for every later frame
+    without a row, so there is one row per frame; :attr:`spill` stays None
+    when the quantity never came.
+    """
+
+    def __init__(self, folder: Path, dtype: np.dtype | str = np.float32):
+        self.folder, self.dtype = folder, np.dtype(dtype)
+        self.spill: SpillArray | None = None
+        self._missing = 0
+
+    def append(self, row: np.ndarray | None) -> None:
+        if row is None:
+            if self.spill is None:
+                self._missing += 1
+            else:
+                self.spill.append(np.full(self.spill.shape, np.nan, self.dtype))
+            return
+        if self.spill is None:
+            self.spill = SpillArray(self.folder, self.dtype)
+            for _ in range(self._missing):
+                self.spill.append(np.full(np.shape(row), np.nan, self.dtype))
+        self.spill.append(row)
+
+    def close(self) -> None:
+        if self.spill is not None:
+            self.spill.close()
+
+
 def write_npz(path: Path, arrays: dict[str, np.ndarray],
               spilled: dict[str, tuple[SpillArray, np.ndarray | None]]) -> None:
     """A compressed ``.npz`` (as ``np.savez_compressed`` writes it) with some members streamed."""
