@@ -62,8 +62,8 @@ def _view(args: argparse.Namespace) -> int:
     run = load_run(args.run_dir)
     for note in run.notes:
         print(f"note: {note}")
-    if args.scalars and args.scalars not in run.capture_scalars():
-        have = ", ".join(run.capture_scalars()) or "none"
+    if args.scalars and args.scalars not in run.capture_scalars:
+        have = ", ".join(run.capture_scalars) or "none"
         raise UserError(f"{args.run_dir}: the run has no per-vertex '{args.scalars}' (it has: {have})")
     if args.frame < 0 or args.frame >= run.frames:
         raise UserError(f"--frame {args.frame}: the run has frames 0..{run.frames - 1}")

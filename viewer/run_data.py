@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import cv2
@@ -101,8 +102,9 @@ class RunData:
                 return np.asarray(arrays["valid"], bool)
         return np.zeros(self.frames, bool)
 
+    @cached_property
     def capture_scalars(self) -> dict[str, np.ndarray]:
-        """Per-vertex quantities (T, V) of the capture mesh that the run has."""
+        """Per-vertex quantities (T, V) of the capture mesh that the run has (computed once)."""
         if self.capture is None:
             return {}
         out = {}
@@ -158,15 +160,6 @@ def _source_video(folder: Path, manifest: dict) -> tuple[Path | None, str]:
     return None, "no video of the source frames in the run"
 
 
-def _feature_index(capture: dict) -> np.ndarray:
-    """The feature points' vertices, for files written before ``feature_index`` was stored."""
-    frames = np.flatnonzero(np.isfinite(capture["vertices"][:, 0, 0]))
-    if not len(frames):
-        return np.arange(0)
-    vertices, features = capture["vertices"][frames[0]], capture["feature_points"][frames[0]]
-    return np.argmin(np.linalg.norm(vertices[None] - features[:, None], axis=2), axis=1)
-
-
 def load_run(folder: str | Path) -> RunData:
     """Find and load what ``folder`` holds.
 
@@ -202,8 +195,6 @@ def load_run(folder: str | Path) -> RunData:
     capture = arrays["capture.npz"]
     if capture is not None and "vertices" not in capture:
         raise UserError(f"{folder / 'capture.npz'}: no vertices in it (no face was ever captured)")
-    if capture is not None and "feature_index" not in capture and "feature_points" in capture:
-        capture["feature_index"] = _feature_index(capture)
     time_s = next(a["time_s"] for a in arrays.values() if a is not None and "time_s" in a)
     fps = float(1.0 / np.median(np.diff(time_s))) if len(time_s) > 1 and np.all(np.diff(time_s) > 0) else 30.0
     run = RunData(folder, frames, fps, capture, arrays["retarget.npz"], arrays["target3d.npz"])

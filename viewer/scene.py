@@ -92,7 +92,7 @@ class CapturePanel(ImagePanel):
         self.features = capture["feature_index"] if "feature_index" in capture else np.arange(0)
         first = vertices[np.flatnonzero(run.valid)[0]] if run.valid.any() else np.zeros_like(vertices[0])
         self.mesh = pv.PolyData(_plane_points(np.nan_to_num(first), 1.0), _faces(capture["triangles"]))
-        self.values = run.capture_scalars().get(scalars) if scalars else None
+        self.values = run.capture_scalars.get(scalars) if scalars else None
         if self.values is not None:
             self.mesh.point_data[scalars] = np.nan_to_num(self.values[0], nan=0.0)
             self.surface = plotter.add_mesh(

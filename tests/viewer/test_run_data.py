@@ -17,7 +17,7 @@ def test_the_demo_run_is_found_whole(demo_run):
         assert run.frames == 8 and run.valid.all()
         assert run.capture["vertices"].shape[0] == 8 and run.target3d["vertices"].shape[0] == 8
         assert run.source is not None and run.source_note == "source.mp4" and run.cartoon is not None
-        scalars = run.capture_scalars()
+        scalars = run.capture_scalars
         assert set(scalars) == {"error", "displacement", "confidence"}
         assert np.all(scalars["displacement"][0] == 0)
         first = run.source[0]
