@@ -85,7 +85,7 @@ def write_run(folder: Path, frames: int) -> None:
 OPEN = """
 import json, sys, time
 t0 = time.perf_counter()
-from viewer.backend import pyvista
+from nodes.pyvista_backend import pyvista
 from viewer.run_data import load_run
 from viewer.scene import Scene
 run = load_run(sys.argv[1])
@@ -98,7 +98,7 @@ print(json.dumps({"load_s": t1 - t0, "scene_and_first_image_s": t2 - t1, "open_s
 
 
 def per_frame(folder: Path, frames: int, multi_samples: int) -> dict:
-    from viewer.backend import pyvista
+    from nodes.pyvista_backend import pyvista
     from viewer.run_data import load_run
     from viewer.scene import Scene
 

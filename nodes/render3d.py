@@ -23,9 +23,12 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
+from nodes.pyvista_backend import pyvista
 from nodes.retarget.targets import Target3D
 from nodes.types import FRAME, IMAGE, TARGET3D, VERTICES3D, Frame
 from nodes.video_out import FrameWriter
+
+SKIN = (0.92, 0.78, 0.68)
 
 
 def polydata(vertices: np.ndarray, triangles: np.ndarray) -> Any:
@@ -34,6 +37,14 @@ def polydata(vertices: np.ndarray, triangles: np.ndarray) -> Any:
 
     faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
     return pv.PolyData(np.asarray(vertices, np.float64), faces)
+
+
+def add_face(plotter: Any, mesh: Any, colours: np.ndarray | None) -> Any:
+    """Add a face mesh to a pyvista plotter, smooth shaded, in its vertex colours (N, 3) or skin tone."""
+    if colours is None:
+        return plotter.add_mesh(mesh, color=SKIN, smooth_shading=True)
+    mesh["rgb"] = colours
+    return plotter.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True)
 
 
 class Render3D(Node):
@@ -58,16 +69,10 @@ class Render3D(Node):
         self._plotter = None
 
     def _scene(self, target: Target3D) -> None:
-        import pyvista as pv
-
         self._mesh = polydata(target.vertices, target.triangles)
-        self._plotter = pv.Plotter(off_screen=True, window_size=list(self.params.size))
+        self._plotter = pyvista(True).Plotter(off_screen=True, window_size=list(self.params.size))
         self._plotter.set_background("white")
-        if target.colours is not None:
-            self._mesh["rgb"] = target.colours
-            self._plotter.add_mesh(self._mesh, scalars="rgb", rgb=True, smooth_shading=True)
-        else:
-            self._plotter.add_mesh(self._mesh, color=(0.92, 0.78, 0.68), smooth_shading=True)
+        add_face(self._plotter, self._mesh, target.colours)
         self._plotter.camera_position = "xy"
         self._plotter.reset_camera()
         self._plotter.camera.azimuth = self.params.azimuth

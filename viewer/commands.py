@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 
 from nodeflow.errors import EXIT_OK, UserError
-from viewer.backend import has_display, pyvista
+from nodes.pyvista_backend import has_display, pyvista
 from viewer.run_data import load_run
 
 SCALARS = ("error", "confidence", "displacement", "reprojection")

@@ -17,14 +17,11 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
+from nodes.render3d import add_face, polydata
 from viewer.run_data import RunData
 
 EDGE, POINTS = (0.25, 0.85, 0.3), (0.9, 0.15, 0.15)
 COLOURMAPS = {"error": "plasma", "reprojection": "plasma", "displacement": "viridis", "confidence": "RdYlGn"}
-
-
-def _faces(triangles: np.ndarray) -> np.ndarray:
-    return np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
 
 
 def _plane_points(xy: np.ndarray, z: float) -> np.ndarray:
@@ -91,7 +88,7 @@ class CapturePanel(ImagePanel):
         self.run, self.vertices = run, vertices
         self.features = capture["feature_index"] if "feature_index" in capture else np.arange(0)
         first = vertices[np.flatnonzero(run.valid)[0]] if run.valid.any() else np.zeros_like(vertices[0])
-        self.mesh = pv.PolyData(_plane_points(np.nan_to_num(first), 1.0), _faces(capture["triangles"]))
+        self.mesh = polydata(_plane_points(np.nan_to_num(first), 1.0), capture["triangles"])
         self.values = run.capture_scalars.get(scalars) if scalars else None
         if self.values is not None:
             self.mesh.point_data[scalars] = np.nan_to_num(self.values[0], nan=0.0)
@@ -151,7 +148,7 @@ class Target3DPanel:
     def __init__(self, pv: Any, plotter: Any, run: RunData, scalars: str | None):
         data = run.target3d
         self.run, self.vertices, self.rest = run, data["vertices"], data["rest"]
-        self.mesh = pv.PolyData(np.asarray(self.rest, np.float64), _faces(data["triangles"]))
+        self.mesh = polydata(self.rest, data["triangles"])
         self.colour_by = "displacement" if scalars == "displacement" or "colours" not in data else None
         if self.colour_by:
             moved = np.linalg.norm(np.nan_to_num(self.vertices - self.rest[None]), axis=2)
@@ -166,8 +163,7 @@ class Target3DPanel:
                 scalar_bar_args={"title": "displacement", "vertical": True},
             )
         else:
-            self.mesh.point_data["rgb"] = data["colours"]
-            self.actor = plotter.add_mesh(self.mesh, scalars="rgb", rgb=True, smooth_shading=True)
+            self.actor = add_face(plotter, self.mesh, data["colours"])
         plotter.add_text("3D target", position="upper_left", font_size=9, color="black")
         plotter.camera_position = "xy"
         plotter.camera.azimuth = 20
@@ -190,7 +186,7 @@ class Capture3DPanel:
         first = np.nan_to_num(
             self.vertices[np.flatnonzero(run.valid)[0]] if run.valid.any() else self.vertices[0]
         )
-        self.mesh = pv.PolyData(first * [1, -1, -1], _faces(capture["triangles"]))
+        self.mesh = polydata(first * [1, -1, -1], capture["triangles"])
         self.values = capture.get("reprojection_error")
         if self.values is not None:
             self.mesh.point_data["reprojection"] = np.nan_to_num(self.values[0])
@@ -271,7 +267,7 @@ class Scene:
     Parameters
     ----------
     pv : module
-        pyvista (from :func:`viewer.backend.pyvista`).
+        pyvista (from :func:`nodes.pyvista_backend.pyvista`).
     run : RunData
     off_screen : bool
     scalars : str or None

@@ -26,18 +26,12 @@ def preview_2d(target: Target2D) -> np.ndarray:
 
 def preview_3d(target: Target3D, size: int = 640) -> np.ndarray:
     """(size, size, 3) BGR: the mesh seen from the front, its markup points numbered."""
-    import pyvista as pv
+    from nodes.pyvista_backend import pyvista
+    from nodes.render3d import add_face, polydata
 
-    from nodes.render3d import polydata
-
-    mesh = polydata(target.vertices, target.triangles)
-    plotter = pv.Plotter(off_screen=True, window_size=[size, size])
+    plotter = pyvista(True).Plotter(off_screen=True, window_size=[size, size])
     plotter.set_background("white")
-    if target.colours is not None:
-        mesh["rgb"] = target.colours
-        plotter.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True)
-    else:
-        plotter.add_mesh(mesh, color=(0.92, 0.78, 0.68), smooth_shading=True)
+    add_face(plotter, polydata(target.vertices, target.triangles), target.colours)
     plotter.camera_position = "xy"
     plotter.reset_camera()
     plotter.render()

@@ -111,7 +111,7 @@ class Rig:
 
     def _source(self, vertices: np.ndarray) -> np.ndarray:
         v = np.asarray(vertices, np.float64)
-        if v.shape != (len(self.source_rest), 2 if self.lift else self.source_rest.shape[1]):
+        if v.shape != self.source_rest.shape:
             raise UserError(f"retarget: {v.shape} source vertices, but the first frame had "
                             f"{self.source_rest.shape}")
         return v * self.axes

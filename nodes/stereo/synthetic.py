@@ -242,18 +242,14 @@ class StereoScene:
     def render(self, t: int) -> tuple[np.ndarray, np.ndarray, Fragments]:
         """Both views at frame t before gain and noise, (H, W, 3) float32, and the left view's fragments."""
         left3d = self.camera_vertices(t)
-        size = self.calibration.image_size
-        out, fragments = [], None
-        for view, points, k in (
-            (0, left3d, self.calibration.K1),
-            (1, self.to_right(left3d), self.calibration.K2),
-        ):
-            frags = rasterise(k, points, self.face.triangles, size)
-            out.append(
-                shade(frags, self.face.triangles, self.face.uv, self.face.texture, self.backgrounds[view])
-            )
-            fragments = frags if view == 0 else fragments
-        return out[0], out[1], fragments
+        size, faces = self.calibration.image_size, self.face.triangles
+        views = []
+        for points, k, wall in ((left3d, self.calibration.K1, self.backgrounds[0]),
+                                (self.to_right(left3d), self.calibration.K2, self.backgrounds[1])):
+            fragments = rasterise(k, points, faces, size)
+            views.append((shade(fragments, faces, self.face.uv, self.face.texture, wall), fragments))
+        (left, left_fragments), (right, _) = views
+        return left, right, left_fragments
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
+from nodes.pyvista_backend import pyvista
 from viewer.app import Player
-from viewer.backend import pyvista
 from viewer.run_data import load_run
 from viewer.scene import Scene
 

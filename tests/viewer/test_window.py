@@ -11,7 +11,7 @@ import pytest
 
 SCRIPT = """
 import sys, time
-from viewer.backend import pyvista
+from nodes.pyvista_backend import pyvista
 from viewer.run_data import load_run
 from viewer.scene import Scene
 from viewer.app import Player

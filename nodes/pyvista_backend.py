@@ -1,4 +1,7 @@
-"""Choosing VTK's render window before pyvista is imported: EGL when there is no display."""
+"""Importing pyvista with VTK's render window chosen first: EGL when rendering offscreen without a display.
+
+Used by every offscreen render (Render3D, target previews, the viewer).
+"""
 
 from __future__ import annotations
 
