@@ -39,7 +39,7 @@ from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_ply
-from nodes.spill import OptionalRows, SpillArray, spill_folder, write_npz
+from nodes.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, VERTICES3D, Frame, Mesh
 from nodes.video_out import FrameWriter
 
@@ -90,7 +90,7 @@ class CaptureWriter(Node):
         self._optional = {name: OptionalRows(folder) for name in OPTIONAL}
         self._source = FrameWriter(self.run, self.params.source_video)
         self._overlay = FrameWriter(self.run, self.params.video)
-        self._meta: list[tuple[int, float, int, bool]] = []
+        self._log = FrameLog()
         self._mesh: Mesh | None = None
         self._csv_file = None
         self._csv = None
@@ -106,7 +106,7 @@ class CaptureWriter(Node):
                 reprojection_error: np.ndarray | None = None) -> None:
         self._source.write(frame.bgr, frame.index, frame.fps)
         if mesh is not None and self._mesh is None:
-            for _ in range(len(self._meta)):
+            for _ in range(len(self._log)):
                 self._vertices.append(np.full((mesh.n_vertices, 2), np.nan, np.float32))
         if mesh is not None:
             if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
@@ -125,7 +125,7 @@ class CaptureWriter(Node):
         if stereo and self.params.mesh3d:
             path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
             write_ply(path, vertices3d, self._mesh.triangles, None)
-        self._meta.append((frame.index, frame.time_s, timestamp, bool(valid)))
+        self._log.append(frame, valid, timestamp)
         features = vertices[self._mesh.feature_index] if valid else None
         if self._csv is not None:
             cells = [] if features is None else [f"{v:.3f}" for v in features.ravel()]
@@ -148,11 +148,9 @@ class CaptureWriter(Node):
             self._source.close()
             if self._csv_file is not None:
                 self._csv_file.close()
-            if self._meta:
-                meta = np.array([m[:3] for m in self._meta], np.float64)
-                valid = np.array([m[3] for m in self._meta], bool)
-                arrays: dict[str, Any] = {"valid": valid, "frame_index": meta[:, 0].astype(np.int64),
-                                          "time_s": meta[:, 1], "timestamp_us": meta[:, 2].astype(np.int64)}
+            if len(self._log):
+                arrays: dict[str, Any] = self._log.arrays(timestamps=True)
+                valid = arrays["valid"]
                 spilled = {}
                 if self._mesh is not None:
                     arrays.update(triangles=self._mesh.triangles, reference_vertices=self._mesh.vertices,

@@ -31,7 +31,7 @@ from nodeflow.ports import Input
 from nodes.retarget.gltf import write_morph_animation
 from nodes.retarget.mesh_io import write_obj, write_ply
 from nodes.retarget.targets import Target3D
-from nodes.spill import SpillArray, spill_folder, write_npz
+from nodes.spill import FrameLog, SpillArray, spill_folder, write_npz
 from nodes.types import FRAME, TARGET3D, VERTICES3D, Frame
 
 
@@ -54,7 +54,7 @@ class Mesh3DWriter(Node):
 
     def open(self) -> None:
         self._frames = SpillArray(spill_folder(self.run.out_dir), np.float32)
-        self._meta: list[tuple[int, float, bool]] = []
+        self._log = FrameLog()
         self._target: Target3D | None = None
         self._fps = 30.0
 
@@ -62,7 +62,7 @@ class Mesh3DWriter(Node):
                 vertices: np.ndarray | None = None) -> None:
         self._target, self._fps = target, frame.fps
         valid = vertices is not None
-        self._meta.append((frame.index, frame.time_s, valid))
+        self._log.append(frame, valid)
         self._frames.append(vertices if valid else np.full(target.vertices.shape, np.nan, np.float32))
         if valid and self.params.sequence:
             name = f"frame_{frame.index:05d}.{self.params.sequence}"
@@ -76,7 +76,7 @@ class Mesh3DWriter(Node):
         if getattr(self, "_frames", None) is None:
             return
         try:
-            if self._target is not None and self._meta:
+            if self._target is not None and len(self._log):
                 self._finish(self._target)
         finally:
             self._frames.close()
@@ -84,7 +84,7 @@ class Mesh3DWriter(Node):
 
     def _finish(self, target: Target3D) -> None:
         p = self.params
-        valid = np.array([m[2] for m in self._meta])
+        valid = self._log.valid
         if p.gltf:
             frames = self._frames.view()
             count = min(len(frames), p.gltf_max_frames)
@@ -99,9 +99,7 @@ class Mesh3DWriter(Node):
                                        "rest pose")
         if p.npz:
             arrays: dict[str, Any] = {
-                "rest": target.vertices, "triangles": target.triangles, "valid": valid,
-                "frame_index": np.array([m[0] for m in self._meta], np.int64),
-                "time_s": np.array([m[1] for m in self._meta])}
+                "rest": target.vertices, "triangles": target.triangles, **self._log.arrays()}
             if target.colours is not None:
                 arrays["colours"] = target.colours
             write_npz(self.run.output_path(p.npz), arrays, {"vertices": (self._frames, None)})

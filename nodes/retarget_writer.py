@@ -27,7 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.retarget.rig import Rig
-from nodes.spill import SpillArray, spill_folder, write_npz
+from nodes.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.types import DRIVING, FRAME, HEAD, RIG, Frame
 
 
@@ -56,16 +56,15 @@ class RetargetWriter(Node):
 
     def open(self) -> None:
         folder = spill_folder(self.run.out_dir)
-        self._points = SpillArray(folder, np.float32)
+        self._points = OptionalRows(folder)
         self._heads = SpillArray(folder, np.float64)
-        self._meta: list[tuple[int, float, bool]] = []
+        self._log = FrameLog()
         self._rig: Rig | None = None
         self._csv_file = self._csv = None
 
     def _start(self, rig: Rig) -> None:
         self._rig = rig
-        for _ in self._meta:
-            self._points.append(np.full(rig.rest.shape, np.nan, np.float32))
+        for _ in range(len(self._log)):
             self._heads.append(np.eye(rig.dims + 1))
         if self.params.csv:
             self._csv_file = self.run.output_path(self.params.csv).open("w", newline="")
@@ -80,12 +79,12 @@ class RetargetWriter(Node):
         if rig is not None and self._rig is None:
             self._start(rig)
         valid = points is not None and self._rig is not None
-        self._meta.append((frame.index, frame.time_s, valid))
+        self._log.append(frame, valid)
+        self._points.append(points if valid else None)
         if self._rig is None:
             return
         dims = self._rig.dims
         head = head if head is not None else np.eye(dims + 1)
-        self._points.append(points if valid else np.full(self._rig.rest.shape, np.nan, np.float32))
         self._heads.append(head if valid else np.eye(dims + 1))
         if self._csv is not None:
             cells: list[str] = []
@@ -100,15 +99,13 @@ class RetargetWriter(Node):
         try:
             if self._csv_file is not None:
                 self._csv_file.close()
-            if self._rig is not None and self._meta:
+            if self._rig is not None and self._points.spill is not None:
                 rig = self._rig
                 arrays: dict[str, Any] = {
                     "rest": rig.rest, "triangles": rig.triangles, "feature_index": rig.feature_index,
-                    "scale": np.float64(rig.scale), "valid": np.array([m[2] for m in self._meta]),
-                    "frame_index": np.array([m[0] for m in self._meta], np.int64),
-                    "time_s": np.array([m[1] for m in self._meta])}
+                    "scale": np.float64(rig.scale), **self._log.arrays()}
                 write_npz(self.run.output_path(self.params.npz), arrays,
-                          {"points": (self._points, None), "head": (self._heads, None)})
+                          {"points": (self._points.spill, None), "head": (self._heads, None)})
         finally:
             self._points.close()
             self._heads.close()

@@ -83,6 +83,33 @@ class SpillArray:
         self.path.unlink(missing_ok=True)
 
 
+class FrameLog:
+    """A writer's per-frame bookkeeping: frame index, time, timestamp, and whether the frame had data."""
+
+    def __init__(self) -> None:
+        self._rows: list[tuple[int, float, int, bool]] = []
+
+    def append(self, frame: Any, valid: bool, timestamp: int = 0) -> None:
+        """Log one frame (anything with ``index`` and ``time_s``)."""
+        self._rows.append((frame.index, frame.time_s, timestamp, bool(valid)))
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(T,) bool."""
+        return np.array([r[3] for r in self._rows], bool)
+
+    def arrays(self, timestamps: bool = False) -> dict[str, np.ndarray]:
+        """``valid``, ``frame_index`` (T,) int64, ``time_s`` (T,) float64 and, asked, ``timestamp_us``."""
+        out = {"valid": self.valid, "frame_index": np.array([r[0] for r in self._rows], np.int64),
+               "time_s": np.array([r[1] for r in self._rows], np.float64)}
+        if timestamps:
+            out["timestamp_us"] = np.array([r[2] for r in self._rows], np.int64)
+        return out
+
+
 class OptionalRows:
     """Per-frame rows of a quantity that may be missing: nothing is spilled until its first row.
 
