@@ -26,17 +26,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     cal.set_defaults(handler=_calibrate)
 
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
+
 def _images(pattern: str) -> list[Path]:
-    path = Path(pattern)
-    names = (
-        sorted(
-            p
-            for p in path.iterdir()
-            if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
-        )
-        if path.is_dir()
-        else sorted(Path(p) for p in glob.glob(pattern))
-    )
+    """The images of a folder, or those a glob pattern matches, sorted by name."""
+    if Path(pattern).is_dir():
+        names = sorted(p for p in Path(pattern).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    else:
+        names = sorted(Path(p) for p in glob.glob(pattern))
     if not names:
         raise UserError(f"no images match {pattern}")
     return names

@@ -102,6 +102,12 @@ class RunData:
                 return np.asarray(arrays["valid"], bool)
         return np.zeros(self.frames, bool)
 
+    @property
+    def first_valid(self) -> int | None:
+        """The first frame with a face, or None."""
+        frames = np.flatnonzero(self.valid)
+        return int(frames[0]) if len(frames) else None
+
     @cached_property
     def capture_scalars(self) -> dict[str, np.ndarray]:
         """Per-vertex quantities (T, V) of the capture mesh that the run has (computed once)."""
@@ -113,9 +119,8 @@ class RunData:
         if "reprojection_error" in self.capture:
             out["reprojection"] = self.capture["reprojection_error"]
         vertices = self.capture.get("vertices3d", self.capture["vertices"])
-        first = np.flatnonzero(self.valid)
-        if len(first):
-            out["displacement"] = np.linalg.norm(vertices - vertices[first[0]][None], axis=2)
+        if self.first_valid is not None:
+            out["displacement"] = np.linalg.norm(vertices - vertices[self.first_valid][None], axis=2)
         if "feature_confidence" in self.capture:
             confidence = np.full(self.capture["vertices"].shape[:2], np.nan, np.float32)
             confidence[:, self.capture["feature_index"]] = self.capture["feature_confidence"]

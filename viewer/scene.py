@@ -41,7 +41,7 @@ class ImagePanel:
     """A video frame as a textured plane (image px, y turned up)."""
 
     def __init__(self, pv: Any, plotter: Any, frames: Any, size: tuple[int, int], title: str):
-        self.pv, self.plotter, self.frames = pv, plotter, frames
+        self.pv, self.frames = pv, frames
         w, h = size
         plane = pv.Plane(
             center=(w / 2, -h / 2, 0.0),
@@ -55,7 +55,7 @@ class ImagePanel:
         self.texture_actor = plotter.add_mesh(
             plane, texture=pv.Texture(blank), lighting=False, name=f"{title}-image"
         )
-        self.title = plotter.add_text(title, position="upper_left", font_size=9, color="black")
+        plotter.add_text(title, position="upper_left", font_size=9, color="black")
         self.size = size
 
     def fit_camera(self, plotter: Any, aspect: float) -> None:
@@ -87,7 +87,7 @@ class CapturePanel(ImagePanel):
         super().__init__(pv, plotter, run.source, size, "capture")
         self.run, self.vertices = run, vertices
         self.features = capture["feature_index"] if "feature_index" in capture else np.arange(0)
-        first = vertices[np.flatnonzero(run.valid)[0]] if run.valid.any() else np.zeros_like(vertices[0])
+        first = vertices[run.first_valid] if run.first_valid is not None else np.zeros_like(vertices[0])
         self.mesh = polydata(_plane_points(np.nan_to_num(first), 1.0), capture["triangles"])
         self.values = run.capture_scalars.get(scalars) if scalars else None
         if self.values is not None:
@@ -183,9 +183,7 @@ class Capture3DPanel:
     def __init__(self, pv: Any, plotter: Any, run: RunData):
         capture = run.capture
         self.run, self.vertices = run, capture["vertices3d"]
-        first = np.nan_to_num(
-            self.vertices[np.flatnonzero(run.valid)[0]] if run.valid.any() else self.vertices[0]
-        )
+        first = np.nan_to_num(self.vertices[run.first_valid or 0])
         self.mesh = polydata(first * [1, -1, -1], capture["triangles"])
         self.values = capture.get("reprojection_error")
         if self.values is not None:
