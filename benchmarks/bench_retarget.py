@@ -31,8 +31,8 @@ from results_io import write_results
 from scipy.spatial import Delaunay
 from threadpoolctl import threadpool_limits
 
-from nodes.delaunay import build_mesh
-from nodes.landmarks_io import read_landmarks
+from nodes.capture.meshing import build_mesh
+from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.retarget.rbf import MultiquadricRBF
 from nodes.retarget.rig import build_rig

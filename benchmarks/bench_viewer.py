@@ -30,8 +30,8 @@ import numpy as np
 from results_io import write_results
 from skimage.data import astronaut
 
-from nodes.delaunay import build_mesh
-from nodes.landmarks_io import read_landmarks
+from nodes.capture.meshing import build_mesh
+from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.retarget.cartoon import cartoon_face
 from nodes.retarget.head3d import stylised_head

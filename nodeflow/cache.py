@@ -1,17 +1,20 @@
 """The batch cache: node outputs stored under a key of what produced them.
 
-The key of a node hashes its type name, the source code of the module that
-defines it, its ``version`` attribute, its validated parameters, the size and
-modification time of its static files, its ``cache_token()`` and the keys of
-its upstream nodes. Changing one node's parameters therefore changes its key
-and every key downstream of it, and nothing else; code edits invalidate the
-edited node type. Helpers that live in other modules are not hashed: bump the
-node's ``version`` when such a change alters its results.
+The key of a node hashes its type name, its code (the source of the module
+that defines it and of every module of the same top-level package that this
+module imports, directly or through others — :func:`module_closure`), its
+``version`` attribute, its validated parameters, the size and modification
+time of its static files, its ``cache_token()`` (data files it reads) and the
+keys of its upstream nodes. Changing one node's parameters therefore changes
+its key and every key downstream of it, and nothing else; an edit to a helper
+module invalidates every node type that depends on it, and only those.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import importlib.util
 import inspect
 import json
 import os
@@ -30,12 +33,85 @@ def default_cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "nodeflow"
 
 
+def _module_file(name: str) -> Path | None:
+    """The source file of module ``name`` (None for a namespace, a built-in or a missing one)."""
+    module = sys.modules.get(name)
+    path = getattr(module, "__file__", None) if module is not None else None
+    if path is None:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            return None
+        path = spec.origin if spec is not None and spec.has_location else None
+    return Path(path) if path and path.endswith(".py") else None
+
+
+def _imported_names(source: str, module: str, is_package: bool) -> set[str]:
+    """Names of the modules an ``import`` or ``from`` statement anywhere in ``source`` may load.
+
+    ``from a.b import c`` yields ``a.b`` and ``a.b.c`` (``c`` may be a module);
+    relative imports are resolved against ``module``.
+    """
+    package = module if is_package else module.rpartition(".")[0]
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                parent = ".".join(parts[: len(parts) - node.level + 1])
+                base = f"{parent}.{base}" if base else parent
+            names.add(base)
+            names.update(f"{base}.{alias.name}" for alias in node.names)
+    return names
+
+
+@cache
+def module_closure(module: str) -> tuple[tuple[str, Path], ...]:
+    """``module`` and every module of its top-level package it imports, transitively, with their files.
+
+    Imports are read from the source (also those inside functions), so
+    nothing is imported to find them; parent packages (``__init__``) of a
+    module count as dependencies too, since importing the module runs them.
+    """
+    root = module.split(".")[0]
+    seen: dict[str, Path] = {}
+    todo = [module]
+    while todo:
+        name = todo.pop()
+        if name in seen or name.split(".")[0] != root:
+            continue
+        path = _module_file(name)
+        if path is None:
+            continue
+        seen[name] = path
+        parents = [".".join(name.split(".")[:k]) for k in range(1, name.count(".") + 1)]
+        todo.extend(parents)
+        todo.extend(_imported_names(path.read_text(encoding="utf-8"), name, path.name == "__init__.py"))
+    return tuple(sorted(seen.items()))
+
+
+@cache
+def source_hash(path: Path) -> str:
+    """SHA-256 (16 hex digits) of one source file."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
 @cache
 def code_hash(cls: type[Node]) -> str:
-    """Hash of the source file that defines ``cls`` (its class source if not a file)."""
+    """Hash of the code ``cls`` runs: its module and that module's project-local import closure.
+
+    A class whose module has no source file (defined interactively) is
+    hashed by its own source, or its name.
+    """
+    closure = module_closure(cls.__module__)
+    if closure:
+        text = json.dumps([[name, source_hash(path)] for name, path in closure])
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
     try:
-        path = inspect.getsourcefile(cls)
-        data = Path(path).read_bytes() if path else inspect.getsource(cls).encode()
+        data = inspect.getsource(cls).encode()
     except (OSError, TypeError):
         data = cls.__qualname__.encode()
     return hashlib.sha256(data).hexdigest()[:16]

@@ -36,7 +36,6 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-import nodes.asm as asm_package
 from nodeflow.cache import file_token
 from nodeflow.errors import UserError
 from nodeflow.node import Node
@@ -44,7 +43,7 @@ from nodeflow.ports import Array, Input, Output, Value
 from nodes.asm.detect import FaceDetector
 from nodes.asm.fit import best_fit, start_shape
 from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
-from nodes.landmarks_io import read_landmarks
+from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.types import FRAME, POINTS, Frame
 
@@ -103,10 +102,9 @@ class ASMInit(Node):
         self.reset()
 
     def cache_token(self) -> str:
-        """The model file and first-frame points file, and the ASM's own modules (search code)."""
+        """The model file and the first-frame points file (the code is in the cache key already)."""
         model = Path(self.params.model) if self.params.model else DEFAULT_MODEL
-        modules = sorted(Path(asm_package.__file__).parent.glob("*.py"))
-        return json.dumps([file_token(p) for p in (model, self.params.points, *modules) if p])
+        return json.dumps([file_token(p) for p in (model, self.params.points) if p])
 
     def reset(self) -> None:
         self._looking = True

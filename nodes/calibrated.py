@@ -12,7 +12,7 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Static
 from nodes.stereo.calibration import StereoCalibration
-from nodes.types import CALIBRATION
+from nodes.stereo.port_types import CALIBRATION
 
 
 class Calibrated(Node):

@@ -37,26 +37,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input
+from nodes.io.overlay import draw_mesh
+from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
+from nodes.io.video import FrameWriter
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_ply
-from nodes.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, VERTICES3D, Frame, Mesh
-from nodes.video_out import FrameWriter
-
-
-def draw_mesh(bgr: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
-              features: np.ndarray | None = None, colour: tuple[int, int, int] = (80, 220, 80),
-              scale: int = 1) -> np.ndarray:
-    """The image with the mesh edges (and feature points) drawn, anti-aliased."""
-    out = bgr.copy()
-    shift = 4
-    pts = np.rint(np.asarray(vertices, np.float64) * (1 << shift)).astype(np.int32)
-    cv2.polylines(out, list(pts[triangles]), True, colour, scale, cv2.LINE_AA, shift)
-    if features is not None:
-        for x, y in np.rint(np.asarray(features) * (1 << shift)).astype(np.int32):
-            cv2.circle(out, (int(x), int(y)), 2 << shift, (40, 40, 255), -1, cv2.LINE_AA, shift)
-    return out
-
 
 # Per-frame arrays that are in capture.npz only when their inputs are connected.
 OPTIONAL = ("vertex_error", "feature_confidence", "vertices3d", "reprojection_error")

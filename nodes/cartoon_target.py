@@ -16,10 +16,10 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.ports import Output
-from nodes.face_targets import OnceTarget, retarget_code_token
+from nodes.face_targets import OnceTarget, files_token
 from nodes.markup import load_markup
+from nodes.retarget.port_types import TARGET2D
 from nodes.retarget.targets import Target2D, load_target2d
-from nodes.types import TARGET2D
 
 
 class CartoonTarget(OnceTarget):
@@ -37,4 +37,4 @@ class CartoonTarget(OnceTarget):
         return load_target2d(load_markup(self.params.markup), self.params.image, self.params.landmarks)
 
     def cache_token(self) -> str:
-        return retarget_code_token(self.params.image, self.params.landmarks)
+        return files_token(self.params.image, self.params.landmarks)

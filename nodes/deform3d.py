@@ -28,13 +28,13 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.face_targets import retarget_code_token
 from nodes.retarget import similarity
+from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET3D
 from nodes.retarget.rig import Rig
 from nodes.retarget.shell import ShellDeformer
 from nodes.retarget.surface import SurfacePoints
 from nodes.retarget.targets import Target3D
-from nodes.types import DRIVING, HEAD, RIG, TARGET3D, VERTICES3D
+from nodes.types import VERTICES3D
 
 
 class Deform3D(Node):
@@ -60,9 +60,6 @@ class Deform3D(Node):
     def reset(self) -> None:
         self._deformer: ShellDeformer | None = None
         self._rig: Rig | None = None
-
-    def cache_token(self) -> str:
-        return retarget_code_token()
 
     def _build(self, target: Target3D, rig: Rig) -> None:
         if rig.surface is None:

@@ -8,20 +8,17 @@ frame is read) and emitted with the first frame; consumers hold it with
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
-import nodes.retarget as retarget_package
 from nodeflow.cache import file_token
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.types import FRAME, Frame
 
 
-def retarget_code_token(*files: str | None) -> str:
-    """Cache token of the retargeting library's modules and the given input files."""
-    modules = sorted(Path(retarget_package.__file__).parent.glob("*.py"))
-    return json.dumps([file_token(p) for p in (*files, *modules) if p])
+def files_token(*files: str | None) -> str:
+    """Cache token of the given input files (path, size, mtime); None entries are skipped."""
+    return json.dumps([file_token(p) for p in files if p])
 
 
 class OnceTarget(Node):

@@ -17,10 +17,10 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.ports import Output
-from nodes.face_targets import OnceTarget, retarget_code_token
+from nodes.face_targets import OnceTarget, files_token
 from nodes.markup import load_markup
+from nodes.retarget.port_types import TARGET3D
 from nodes.retarget.targets import Target3D, load_target3d
-from nodes.types import TARGET3D
 
 
 class HeadTarget(OnceTarget):
@@ -40,4 +40,4 @@ class HeadTarget(OnceTarget):
         return load_target3d(load_markup(p.markup), p.mesh, p.landmarks, p.vertices)
 
     def cache_token(self) -> str:
-        return retarget_code_token(self.params.mesh, self.params.landmarks)
+        return files_token(self.params.mesh, self.params.landmarks)

@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from nodeflow.errors import UserError
-from nodes.landmarks_io import read_landmarks
+from nodes.io.landmarks import read_landmarks
 
 MARKUP_DIR = Path(__file__).parent / "markups"
 

@@ -28,11 +28,12 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
+from nodes.io.spill import FrameLog, SpillArray, spill_folder, write_npz
 from nodes.retarget.gltf import write_morph_animation
 from nodes.retarget.mesh_io import write_obj, write_ply
+from nodes.retarget.port_types import TARGET3D
 from nodes.retarget.targets import Target3D
-from nodes.spill import FrameLog, SpillArray, spill_folder, write_npz
-from nodes.types import FRAME, TARGET3D, VERTICES3D, Frame
+from nodes.types import FRAME, VERTICES3D, Frame
 
 
 class Mesh3DWriter(Node):

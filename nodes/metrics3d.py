@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.metrics import ErrorHistogram
+from nodes.evaluation.histogram import ErrorHistogram
 from nodes.types import CONFIDENCE, MESH, VERTICES3D, Mesh
 
 

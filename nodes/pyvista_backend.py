@@ -8,6 +8,8 @@ from __future__ import annotations
 import os
 from typing import Any
 
+import numpy as np
+
 EGL = "vtkEGLRenderWindow"
 
 
@@ -30,3 +32,22 @@ def pyvista(off_screen: bool) -> Any:
     import pyvista as pv
 
     return pv
+
+
+SKIN = (0.92, 0.78, 0.68)
+
+
+def polydata(vertices: np.ndarray, triangles: np.ndarray) -> Any:
+    """A pyvista PolyData of a triangle mesh."""
+    import pyvista as pv
+
+    faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
+    return pv.PolyData(np.asarray(vertices, np.float64), faces)
+
+
+def add_face(plotter: Any, mesh: Any, colours: np.ndarray | None) -> Any:
+    """Add a face mesh to a pyvista plotter, smooth shaded, in its vertex colours (N, 3) or skin tone."""
+    if colours is None:
+        return plotter.add_mesh(mesh, color=SKIN, smooth_shading=True)
+    mesh["rgb"] = colours
+    return plotter.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True)

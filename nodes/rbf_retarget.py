@@ -34,11 +34,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output
-from nodes.face_targets import retarget_code_token
 from nodes.markup import load_markup
+from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET
 from nodes.retarget.rig import Rig, build_rig
 from nodes.retarget.targets import Target2D, Target3D
-from nodes.types import DRIVING, FRAME, HEAD, MESH, RIG, TARGET, Frame, Mesh
+from nodes.types import FRAME, MESH, Frame, Mesh
 
 SOURCE_VERTICES = Array(("V", "D"))
 
@@ -73,9 +73,6 @@ class RBFRetarget(Node):
 
     def reset(self) -> None:
         self._rig: Rig | None = None
-
-    def cache_token(self) -> str:
-        return retarget_code_token()
 
     def process(self, timestamp: int, mesh: Mesh, target: Target2D | Target3D,
                 vertices: np.ndarray | None = None, frame: Frame | None = None) -> dict[str, Any] | None:

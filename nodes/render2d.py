@@ -29,11 +29,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
+from nodes.io.video import FrameWriter
+from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET2D
 from nodes.retarget.rig import Rig
 from nodes.retarget.targets import Target2D
 from nodes.retarget.warp2d import PiecewiseAffineWarp
-from nodes.types import DRIVING, FRAME, HEAD, IMAGE, RIG, TARGET2D, Frame
-from nodes.video_out import FrameWriter
+from nodes.types import FRAME, IMAGE, Frame
 
 
 class Render2D(Node):

@@ -23,28 +23,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.pyvista_backend import pyvista
+from nodes.io.video import FrameWriter
+from nodes.pyvista_backend import add_face, polydata, pyvista
+from nodes.retarget.port_types import TARGET3D
 from nodes.retarget.targets import Target3D
-from nodes.types import FRAME, IMAGE, TARGET3D, VERTICES3D, Frame
-from nodes.video_out import FrameWriter
-
-SKIN = (0.92, 0.78, 0.68)
-
-
-def polydata(vertices: np.ndarray, triangles: np.ndarray) -> Any:
-    """A pyvista PolyData of a triangle mesh."""
-    import pyvista as pv
-
-    faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
-    return pv.PolyData(np.asarray(vertices, np.float64), faces)
-
-
-def add_face(plotter: Any, mesh: Any, colours: np.ndarray | None) -> Any:
-    """Add a face mesh to a pyvista plotter, smooth shaded, in its vertex colours (N, 3) or skin tone."""
-    if colours is None:
-        return plotter.add_mesh(mesh, color=SKIN, smooth_shading=True)
-    mesh["rgb"] = colours
-    return plotter.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True)
+from nodes.types import FRAME, IMAGE, VERTICES3D, Frame
 
 
 class Render3D(Node):

@@ -26,9 +26,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
+from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
+from nodes.retarget.port_types import DRIVING, HEAD, RIG
 from nodes.retarget.rig import Rig
-from nodes.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
-from nodes.types import DRIVING, FRAME, HEAD, RIG, Frame
+from nodes.types import FRAME, Frame
 
 
 def head_columns(head: np.ndarray) -> list[float]:

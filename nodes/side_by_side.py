@@ -21,9 +21,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.capture_writer import draw_mesh
+from nodes.io.overlay import draw_mesh
+from nodes.io.video import FrameWriter
 from nodes.types import FRAME, IMAGE, MESH, VERTICES, Frame, Mesh
-from nodes.video_out import FrameWriter
 
 
 def labelled(image: np.ndarray, height: int, label: str) -> np.ndarray:

@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import cv2
@@ -33,14 +32,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy import ndimage
 
 from nodeflow.cache import file_token
-from nodeflow.errors import UserError
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
+from nodes.face_images import load_face, place_face
 from nodes.face_motion import FaceMotion
-from nodes.landmarks_io import read_landmarks
 from nodes.types import FRAME, Frame
 
-ASTRONAUT_LANDMARKS = Path(__file__).parent / "data" / "astronaut_68.json"
 GRID_STEP = 4
 
 
@@ -73,45 +70,6 @@ class FaceTruth:
     def map(self, points0: np.ndarray) -> np.ndarray:
         """(N, 2) frame-0 points → (N, 2) float64 positions in this frame, px."""
         return self.motion.forward(points0, self.t)
-
-
-def load_face(image: str, landmarks: str | None) -> tuple[np.ndarray, np.ndarray]:
-    """The source photo (H, W, 3) uint8 BGR and its (68, 2) iBUG landmarks."""
-    if image == "astronaut":
-        from skimage import data
-
-        bgr = cv2.cvtColor(data.astronaut(), cv2.COLOR_RGB2BGR)
-        points = landmarks or str(ASTRONAUT_LANDMARKS)
-        return bgr, (np.asarray(json.loads(Path(points).read_text())["points"])
-                     if landmarks is None else read_landmarks(points))
-    bgr = cv2.imread(image, cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise UserError(f"cannot read image {image}")
-    if landmarks is None:
-        guess = Path(image).with_suffix(".pts")
-        if not guess.is_file():
-            raise UserError(f"no landmarks for {image}: give params.landmarks (.pts/.json/.csv)")
-        landmarks = str(guess)
-    points = read_landmarks(landmarks)
-    if len(points) != 68:
-        raise UserError(f"{landmarks}: expected 68 iBUG landmarks, got {len(points)}")
-    return bgr, points
-
-
-def place_face(bgr: np.ndarray, landmarks: np.ndarray, width: int, height: int,
-               face_height: float) -> tuple[np.ndarray, np.ndarray]:
-    """Scale and shift the photo onto the canvas; returns (canvas float32 BGR, landmarks)."""
-    lm = np.asarray(landmarks, np.float64)
-    current = lm[8, 1] - lm[17:27, 1].mean()
-    if current <= 1:
-        raise UserError("landmarks do not look like a face (chin above the brows)")
-    s = face_height / current
-    centre = (lm.min(0) + lm.max(0)) / 2
-    shift = np.array([width / 2, height / 2]) - s * centre
-    m = np.array([[s, 0, shift[0]], [0, s, shift[1]]])
-    canvas = cv2.warpAffine(bgr.astype(np.float32), m, (width, height), flags=cv2.INTER_CUBIC,
-                            borderMode=cv2.BORDER_REFLECT)
-    return canvas, lm * s + shift
 
 
 class SyntheticFace(Source):

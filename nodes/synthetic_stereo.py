@@ -26,7 +26,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
+from nodes.face_images import load_face
 from nodes.geometry import project
+from nodes.stereo.port_types import CALIBRATION
 from nodes.stereo.synthetic import (
     StereoMotion,
     StereoScene,
@@ -35,8 +37,7 @@ from nodes.stereo.synthetic import (
     rig_calibration,
     surrey_face,
 )
-from nodes.synthetic_face import load_face
-from nodes.types import CALIBRATION, FRAME, Frame
+from nodes.types import FRAME, Frame
 
 
 class SyntheticStereo(Source):

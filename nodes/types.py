@@ -1,4 +1,8 @@
-"""Packet types shared by the face-capture nodes: frames, meshes, images, targets, rigs, calibrations."""
+"""Packet types shared by the face-capture nodes: frames, meshes and array aliases.
+
+Types that belong to one library are declared there: targets and rigs in
+:mod:`nodes.retarget.port_types`, calibrations in :mod:`nodes.stereo.port_types`.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +15,6 @@ import cv2
 import numpy as np
 
 from nodeflow.ports import Array, Value
-from nodes.retarget.rig import Rig
-from nodes.retarget.targets import Target2D, Target3D
-from nodes.stereo.calibration import StereoCalibration
 
 
 class Frame:
@@ -140,10 +141,3 @@ VERTICES = Array(("V", 2), "float32")
 CONFIDENCE = Array(("N",), "float32")
 VERTICES3D = Array(("V", 3), "float32")
 IMAGE = Array(("H", "W", 3), "uint8")
-CALIBRATION = Value(StereoCalibration)
-TARGET2D = Value(Target2D)
-TARGET3D = Value(Target3D)
-TARGET = Value((Target2D, Target3D))
-RIG = Value(Rig)
-DRIVING = Array(("V", "D"), "float64")
-HEAD = Array(("K", "K"), "float64")

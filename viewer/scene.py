@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
-from nodes.render3d import add_face, polydata
+from nodes.pyvista_backend import add_face, polydata
 from viewer.run_data import RunData
 
 EDGE, POINTS = (0.25, 0.85, 0.3), (0.9, 0.15, 0.15)

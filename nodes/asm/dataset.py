@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
-from nodes.landmarks_io import read_pts
+from nodes.io.landmarks import read_pts
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 

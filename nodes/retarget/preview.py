@@ -26,8 +26,7 @@ def preview_2d(target: Target2D) -> np.ndarray:
 
 def preview_3d(target: Target3D, size: int = 640) -> np.ndarray:
     """(size, size, 3) BGR: the mesh seen from the front, its markup points numbered."""
-    from nodes.pyvista_backend import pyvista
-    from nodes.render3d import add_face, polydata
+    from nodes.pyvista_backend import add_face, polydata, pyvista
 
     plotter = pyvista(True).Plotter(off_screen=True, window_size=[size, size])
     plotter.set_background("white")

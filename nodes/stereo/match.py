@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from nodes.mesh_raster import sample_bilinear, triangle_labels
+from nodes.capture.raster import sample_bilinear, triangle_labels
 from nodes.stereo.calibration import StereoCalibration
 
 

@@ -24,8 +24,8 @@ import triangle
 from scipy.spatial.transform import Rotation
 
 from nodeflow.errors import UserError
+from nodes.capture.raster import barycentric
 from nodes.geometry import project
-from nodes.mesh_raster import barycentric
 from nodes.retarget.head3d import stylised_head
 from nodes.retarget.rbf import MultiquadricRBF
 from nodes.stereo.calibration import StereoCalibration

@@ -83,4 +83,7 @@ def test_the_batch_cache_key_follows_the_model_file(tmp_path):
     before = node.cache_token()
     os.utime(copy, ns=(1, 1))
     assert node.cache_token() != before
-    assert str(copy) in before and "fit.py" in before
+    assert str(copy) in before
+    from nodeflow.cache import module_closure
+
+    assert "nodes.asm.fit" in dict(module_closure("nodes.asm_init"))  # the search code is in the key

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
-from nodes.delaunay import build_mesh, polygon_area
+from nodes.capture.meshing import MeshingError, build_mesh, polygon_area
+from nodes.face_images import ASTRONAUT_LANDMARKS, load_face, place_face
 from nodes.geometry import signed_areas
 from nodes.markup import load_markup
-from nodes.synthetic_face import ASTRONAUT_LANDMARKS, load_face, place_face
 
 
 @pytest.fixture(scope="module")
@@ -57,12 +56,12 @@ def test_mouth_hole_removes_the_mouth_interior(points):
 
 def test_bad_points_are_refused(points):
     markup = load_markup("capture44")
-    with pytest.raises(UserError, match="44 finite points"):
+    with pytest.raises(MeshingError, match="44 finite points"):
         build_mesh(points[:10], markup)
     bad = points.copy()
     bad[3] = np.nan
-    with pytest.raises(UserError, match="finite"):
+    with pytest.raises(MeshingError, match="finite"):
         build_mesh(bad, markup)
-    with pytest.raises(UserError, match="no hole 'nose'"):
+    with pytest.raises(MeshingError, match="no hole 'nose'"):
         build_mesh(points, markup, holes=("nose",))
     assert ASTRONAUT_LANDMARKS.is_file()

@@ -6,11 +6,12 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nodes.delaunay import build_mesh
+from nodes.capture.harmonic import HarmonicSolver, laplace_beltrami
+from nodes.capture.meshing import build_mesh
+from nodes.face_images import load_face, place_face
 from nodes.geometry import cross2, signed_areas
-from nodes.laplacian_init import HarmonicSolver, LaplacianInit, laplace_beltrami
+from nodes.laplacian_init import LaplacianInit
 from nodes.markup import load_markup
-from nodes.synthetic_face import load_face, place_face
 
 BGR, LM = load_face("astronaut", None)
 _, LM = place_face(BGR, LM, 640, 480, 250)

@@ -6,8 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
-from nodes.delaunay import build_mesh
-from nodes.lm_mesh_tracker import LMMeshTracker, LMParams, MeshModel
+from nodes.capture.lm import LMParams
+from nodes.capture.mesh_model import MeshModel
+from nodes.capture.meshing import build_mesh
+from nodes.lm_mesh_tracker import LMMeshTracker
 from nodes.markup import load_markup
 from nodes.synthetic_face import SyntheticFace
 from nodes.types import Frame
@@ -86,7 +88,7 @@ def test_eq4_gradient_matches_finite_differences(scene):
 
 
 def test_bilinear_sampling_is_exact_for_many_points():
-    from nodes.mesh_raster import sample_bilinear
+    from nodes.capture.raster import sample_bilinear
 
     rng = np.random.default_rng(4)
     img = rng.uniform(0, 255, (60, 80, 3)).astype(np.float32)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from nodes.metrics import Metrics, drift
+from nodes.evaluation.histogram import drift
+from nodes.metrics import Metrics
 from nodes.types import Mesh
 
 
@@ -35,7 +36,7 @@ def test_drift_ratio():
 
 
 def test_streaming_histogram_percentiles_match_exact_ones():
-    from nodes.metrics import ErrorHistogram
+    from nodes.evaluation.histogram import ErrorHistogram
 
     rng = np.random.default_rng(0)
     e = rng.gamma(2.0, 0.2, 50000)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from nodes.capture.particles import PFParams, systematic_resample
 from nodes.markup import load_markup
-from nodes.particle_filter import ParticleFilter, PFParams, systematic_resample
+from nodes.particle_filter import ParticleFilter
 from nodes.synthetic_face import SyntheticFace
 
 

@@ -14,8 +14,8 @@ from nodeflow.cli import main
 from nodeflow.graph import load_graph
 from nodeflow.node import RunContext
 from nodeflow.runs import run_graph
-from nodes.delaunay import build_mesh
-from nodes.landmarks_io import read_landmarks
+from nodes.capture.meshing import build_mesh
+from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.render2d import Render2D
 from nodes.retarget.gltf import read_morph_animation

@@ -55,7 +55,7 @@ def test_constrain_limits_each_parameter_to_its_bound():
 
 
 def test_pdm_of_the_shared_training_faces_keeps_its_variance(shared_data):
-    from nodes.landmarks_io import read_pts
+    from nodes.io.landmarks import read_pts
 
     train, _ = split(find_faces(shared_data / "faces68" / "train"))
     shapes = np.stack([read_pts(f.points_path) for f in train[:300]])

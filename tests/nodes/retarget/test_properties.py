@@ -8,8 +8,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nodes.delaunay import build_mesh
-from nodes.landmarks_io import read_landmarks
+from nodes.capture.meshing import build_mesh
+from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.retarget.rbf import MultiquadricRBF
 from nodes.retarget.rig import build_rig

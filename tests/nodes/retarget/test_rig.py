@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from nodeflow.errors import UserError
-from nodes.delaunay import build_mesh
-from nodes.landmarks_io import read_landmarks
+from nodes.capture.meshing import build_mesh
+from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.retarget import similarity
 from nodes.retarget.rig import build_rig
@@ -125,10 +125,10 @@ def test_a_3d_capture_retargets_onto_itself_with_either_correspondence():
 
 def test_pose3d_keeps_head_turns_out_of_the_expression():
     """A 3D head turning up to 15° with no expression: the cartoon should not move but as a whole."""
+    from nodes.face_images import load_face
     from nodes.geometry import project
     from nodes.stereo.render import rasterise
     from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
-    from nodes.synthetic_face import load_face
 
     photo, photo_landmarks = load_face("astronaut", None)
     face = default_face(photo, photo_landmarks, vertices=3000)

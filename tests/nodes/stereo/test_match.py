@@ -6,12 +6,12 @@ import cv2
 import numpy as np
 import pytest
 
-from nodes.delaunay import build_mesh
+from nodes.capture.meshing import build_mesh
+from nodes.face_images import load_face
 from nodes.geometry import project
 from nodes.markup import load_markup
 from nodes.stereo.match import Rectifier, match_points
 from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
-from nodes.synthetic_face import load_face
 
 MARKUP = load_markup("capture44")
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from nodeflow.errors import UserError
-from nodes.landmarks_io import read_landmarks
+from nodes.io.landmarks import read_landmarks
 
 
 def test_formats(tmp_path):

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import scipy.sparse as sp
-from matplotlib.tri import Triangulation
 
 from nodes.geometry import cross2
 
@@ -77,6 +76,8 @@ def pixel_table(vertices: np.ndarray, triangles: np.ndarray, shape: tuple[int, i
     x1, y1 = np.ceil(np.minimum(v.max(axis=0), [w - 1, h - 1])).astype(int)
     gy, gx = np.mgrid[y0 : y1 + 1 : step, x0 : x1 + 1 : step]
     gx, gy = gx.ravel().astype(np.float64), gy.ravel().astype(np.float64)
+    from matplotlib.tri import Triangulation  # imported here: capture nodes load without matplotlib
+
     try:
         tri = Triangulation(v[:, 0], v[:, 1], triangles).get_trifinder()(gx, gy)
     except RuntimeError:

@@ -1,0 +1,135 @@
+"""Per-mesh operators of the mesh tracker: dof layout, smoothness (SPEC eq. 4) and the band solver.
+
+Built once per mesh; the smoothness forms are ``eq4`` (the paper, norms
+smoothed by ``eps``), ``vector`` (umbrella) and ``harmonic`` (the cotangent
+Laplacian of the deformation from the reference, zero on affine motion).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg import solveh_banded
+from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from nodes.capture.harmonic import laplace_beltrami
+from nodes.types import Mesh
+
+
+class MeshModel:
+    """What the tracker precomputes per mesh: dof indices, smoothness operator."""
+
+    def __init__(self, mesh: Mesh):
+        self.mesh = mesh
+        v = mesh.vertices.astype(np.float64)
+        t = mesh.triangles.astype(np.int64)
+        self.n = 2 * mesh.n_vertices
+        dof = np.stack([2 * t, 2 * t + 1], axis=-1).reshape(len(t), 6)
+        self.dof = dof
+        self.block_rows = np.broadcast_to(dof[:, :, None], (len(t), 6, 6)).ravel()
+        self.block_cols = np.broadcast_to(dof[:, None, :], (len(t), 6, 6)).ravel()
+        e = mesh.edges
+        length = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
+        i = np.concatenate([e[:, 0], e[:, 1]])
+        j = np.concatenate([e[:, 1], e[:, 0]])
+        w = np.concatenate([length, length])
+        omega = np.bincount(i, weights=w, minlength=mesh.n_vertices)
+        self.edge_i, self.edge_j, self.edge_w = i, j, w / omega[i]
+        nv = mesh.n_vertices
+        umbrella = sp.identity(nv, format="csr") - sp.csr_matrix((self.edge_w, (i, j)), shape=(nv, nv))
+        self.umbrella = sp.kron(umbrella, sp.identity(2), format="csr")
+        self.umbrella_h = (self.umbrella.T @ self.umbrella).tocsr()
+        self.smooth_trace = float(self.umbrella_h.diagonal().mean())
+        ring = abs(umbrella)
+        pattern = sp.kron((ring.T @ ring).tocsr(), np.ones((2, 2)), format="csr")
+        self.order = reverse_cuthill_mckee(pattern.tocsr(), symmetric_mode=True)
+        self.rank = np.empty_like(self.order)
+        self.rank[self.order] = np.arange(self.n)
+        permuted = pattern[self.order][:, self.order].tocoo()
+        self.bandwidth = int(np.abs(permuted.row - permuted.col).max())
+
+        self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
+        self.umbrella_bands = self.to_bands(self.umbrella_h)
+        self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t)
+        self.harmonic_h = (self.harmonic.T @ self.harmonic
+                           + self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
+        self.harmonic_bands = self.to_bands(self.harmonic_h)
+        self.harmonic_trace = float(self.harmonic_h.diagonal().mean())
+
+    def _harmonic_operators(self, v: np.ndarray, t: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """Interior rows of the cotangent Laplacian (unit diagonal) and boundary rows of the umbrella.
+
+        The first, applied to the deformation from the reference, is zero on
+        any affine motion (linear precision: head rotation and scale cost
+        nothing) and penalises the non-harmonic distortion — swirls — that
+        frame-to-frame smoothness lets accumulate; the second keeps the
+        boundary vertices, where the Laplacian has no such property, smooth
+        from frame to frame. Both ⊗ I₂.
+        """
+        lap, _ = laplace_beltrami(v, t)
+        edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+        uniq, counts = np.unique(edges, axis=0, return_counts=True)
+        boundary = np.unique(uniq[counts == 1])
+        interior = np.setdiff1d(np.arange(len(v)), boundary)
+        rows = lap[interior]
+        rows = sp.diags(1.0 / np.abs(rows[np.arange(len(interior)), interior].A1)) @ rows
+        pick = sp.identity(len(v), format="csr")[boundary]
+        umbrella = pick @ (sp.identity(len(v), format="csr")
+                           - sp.csr_matrix((self.edge_w, (self.edge_i, self.edge_j)), shape=(len(v), len(v))))
+        return (sp.kron(rows, sp.identity(2), format="csr"),
+                sp.kron(umbrella, sp.identity(2), format="csr"))
+
+    def _band_slots(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Which (row, col) entries lie in the upper band, and their flat index in the band array."""
+        i, j = self.rank[rows], self.rank[cols]
+        upper = i <= j
+        return upper, (self.bandwidth + i[upper] - j[upper]) * self.n + j[upper]
+
+    def blocks_to_bands(self, blocks: np.ndarray) -> np.ndarray:
+        """(F, 6, 6) triangle blocks → (bandwidth + 1, n) upper band storage in RCM order."""
+        flat = np.bincount(self._block_slots, weights=blocks.ravel()[self._block_upper],
+                           minlength=(self.bandwidth + 1) * self.n)
+        return flat.reshape(self.bandwidth + 1, self.n)
+
+    def to_bands(self, h: sp.spmatrix) -> np.ndarray:
+        """A sparse symmetric matrix with this mesh's pattern → upper band storage."""
+        coo = h.tocoo()
+        upper, slots = self._band_slots(coo.row, coo.col)
+        flat = np.bincount(slots, weights=coo.data[upper], minlength=(self.bandwidth + 1) * self.n)
+        return flat.reshape(self.bandwidth + 1, self.n)
+
+    def solve(self, bands: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve the SPD system in band storage for ``rhs`` in natural order (banded Cholesky)."""
+        x = solveh_banded(bands, rhs[self.order], check_finite=False)
+        out = np.empty_like(x)
+        out[self.order] = x
+        return out
+
+    def smoothness(self, x: np.ndarray, x_prev: np.ndarray, form: str,
+                   eps: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """Cost, gradient (n,) and Gauss–Newton Hessian (band storage) of E_smooth at (V, 2) positions.
+
+        ``harmonic`` measures the interior deformation from the mesh's reference
+        and the boundary motion from ``x_prev``; the other forms the motion from
+        ``x_prev``.
+        """
+        if form == "harmonic":
+            r1 = self.harmonic @ (x - self.mesh.vertices).ravel()
+            r2 = self.boundary_umbrella @ (x - x_prev).ravel()
+            grad = self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
+            return float(r1 @ r1 + r2 @ r2), grad, self.harmonic_bands
+        d = x - x_prev
+        flat = d.ravel()
+        if form == "vector":
+            r = self.umbrella @ flat
+            return float(r @ r), self.umbrella.T @ r, self.umbrella_bands
+        diff = d[self.edge_i] - d[self.edge_j]
+        norm = np.sqrt((diff**2).sum(1) + eps**2)
+        nv = self.mesh.n_vertices
+        r = np.bincount(self.edge_i, weights=self.edge_w * norm, minlength=nv)
+        unit = diff / norm[:, None] * self.edge_w[:, None]
+        rows = np.repeat(self.edge_i, 4)
+        cols = np.stack([2 * self.edge_i, 2 * self.edge_i + 1, 2 * self.edge_j, 2 * self.edge_j + 1], 1)
+        vals = np.stack([unit[:, 0], unit[:, 1], -unit[:, 0], -unit[:, 1]], 1)
+        jac = sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(nv, self.n))
+        return float(r @ r), jac.T @ r, self.to_bands(jac.T @ jac)

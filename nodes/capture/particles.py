@@ -1,0 +1,166 @@
+"""CONDENSATION per feature point (SPEC §2.1; Isard & Blake 1998), vectorised over points and particles.
+
+State per point: position and velocity; dynamics: constant velocity plus
+Gaussian noise; observation: the template's normalised cross-correlation at
+each particle (a bilinear lookup in one ``cv2.matchTemplate`` map per point)
+times a Gaussian around the LK measurement; estimate: the weighted mean;
+systematic resampling when the effective sample size drops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+
+@dataclass
+class ParticleState:
+    """Particles of every point.
+
+    Attributes
+    ----------
+    particles : ndarray, (H, P, 4) float64
+        x, y (px) and vx, vy (px/frame) of each particle.
+    weights : ndarray, (H, P) float64
+        Normalised per point.
+    templates : ndarray, (H, S, S) float32
+        Appearance template of each point (gray levels).
+    """
+
+    particles: np.ndarray
+    weights: np.ndarray
+    templates: np.ndarray
+
+
+class PFParams(BaseModel):
+    """Parameters of the per-point CONDENSATION filter."""
+
+    model_config = ConfigDict(extra="forbid")
+    particles: int = Field(100, ge=4, le=10000, description="particles per point")
+    position_noise: float = Field(0.6, ge=0, description="dynamics noise on position, px/frame")
+    velocity_noise: float = Field(0.4, ge=0, description="dynamics noise on velocity, px/frame²")
+    template_size: int = Field(11, ge=3, description="appearance template side, px (odd)")
+    search_radius: int = Field(8, ge=1, description="NCC search window half-size, px")
+    sharpness: float = Field(60.0, ge=0, description="appearance likelihood exp(k·(ncc−1)), k")
+    measurement_sigma: float = Field(0.7, gt=0, description="LK measurement sigma at confidence 1, px")
+    resample_threshold: float = Field(0.5, gt=0, le=1, description="resample when ESS < share·P")
+    velocity_damping: float = Field(1.0, ge=0, le=1, description="share of the velocity kept per frame")
+    template_update: float = Field(0.0, ge=0, le=1, description="blend of the current patch into the "
+                                   "template per frame (0: the first frame's appearance)")
+    seed: int = Field(0, description="random seed (the filter is deterministic given it)")
+
+
+def patches(gray: np.ndarray, centres: np.ndarray, size: int) -> np.ndarray:
+    """(N, size, size) float32 sub-pixel patches centred at (N, 2) points (border replicated)."""
+    return np.stack([cv2.getRectSubPix(gray, (size, size), (float(x), float(y)))
+                     for x, y in centres])
+
+
+def ncc_maps(gray: np.ndarray, templates: np.ndarray, centres: np.ndarray,
+             radius: int) -> tuple[np.ndarray, np.ndarray]:
+    """One NCC map per point around integer ``centres``.
+
+    Returns (maps (N, 2r+1, 2r+1) float32, origins (N, 2) float64: the image
+    position of map element [0, 0]).
+    """
+    size = templates.shape[1]
+    side = 2 * radius + size
+    origin = np.rint(centres).astype(np.float64) - radius
+    maps = np.empty((len(centres), 2 * radius + 1, 2 * radius + 1), np.float32)
+    for i, (c, tpl) in enumerate(zip(np.rint(centres), templates, strict=True)):
+        region = cv2.getRectSubPix(gray, (side, side), (float(c[0]), float(c[1])))
+        maps[i] = cv2.matchTemplate(region, tpl, cv2.TM_CCOEFF_NORMED)
+    return np.nan_to_num(maps, nan=0.0), origin
+
+
+def lookup(maps: np.ndarray, origin: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Bilinear lookup of (N, P, 2) image positions in (N, M, M) maps → (N, P)."""
+    m = maps.shape[1]
+    local = np.clip(xy - origin[:, None, :], 0, m - 1 - 1e-6)
+    x0 = np.floor(local[..., 0]).astype(np.intp)
+    y0 = np.floor(local[..., 1]).astype(np.intp)
+    fx, fy = local[..., 0] - x0, local[..., 1] - y0
+    n = np.arange(len(maps))[:, None]
+    return ((1 - fx) * (1 - fy) * maps[n, y0, x0] + fx * (1 - fy) * maps[n, y0, x0 + 1]
+            + (1 - fx) * fy * maps[n, y0 + 1, x0] + fx * fy * maps[n, y0 + 1, x0 + 1])
+
+
+def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(N, P) weights → (N, P) indices of the particles to keep (systematic resampling)."""
+    n, p = weights.shape
+    cdf = np.cumsum(weights, axis=1)
+    cdf[:, -1] = 1.0
+    u = (rng.random((n, 1)) + np.arange(p)[None]) / p
+    offsets = np.arange(n)[:, None]
+    idx = np.searchsorted((cdf + offsets).ravel(), (u + offsets).ravel())
+    return (idx - (offsets * p).ravel().repeat(p)).reshape(n, p).clip(0, p - 1)
+
+
+def start_state(gray: np.ndarray, points: np.ndarray, params: PFParams,
+                rng: np.random.Generator) -> ParticleState:
+    """Particles scattered around (H, 2) points (px), uniform weights, templates cut from ``gray``."""
+    pts = np.asarray(points, np.float64)
+    particles = np.zeros((len(pts), params.particles, 4))
+    particles[..., :2] = pts[:, None] + rng.normal(0, params.position_noise, (len(pts), params.particles, 2))
+    weights = np.full((len(pts), params.particles), 1.0 / params.particles)
+    return ParticleState(particles, weights, patches(gray, pts, params.template_size))
+
+
+def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
+                confidence: np.ndarray | None, params: PFParams,
+                rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, ParticleState]:
+    """One predict–weigh–resample step.
+
+    Parameters
+    ----------
+    state : ParticleState
+        The previous frame's particles (H points, P particles).
+    gray : ndarray, (H_img, W_img) float32
+        This frame, gray levels.
+    measurement : ndarray, (H, 2)
+        The LK points of this frame, px.
+    confidence : ndarray, (H,) or None
+        LK confidence in [0, 1]; the measurement's σ grows as 1/√confidence.
+
+    Returns
+    -------
+    estimate : ndarray, (H, 2) float64
+        Weighted mean position, px.
+    match : ndarray, (H,) float64
+        Template NCC at the estimate.
+    state : ParticleState
+        The new state.
+    """
+    p = params
+    h, n = state.particles.shape[:2]
+    parts = state.particles.copy()
+    parts[..., 2:] *= p.velocity_damping
+    parts[..., :2] += parts[..., 2:] + rng.normal(0, p.position_noise, (h, n, 2))
+    parts[..., 2:] += rng.normal(0, p.velocity_noise, (h, n, 2))
+    z = np.asarray(measurement, np.float64)
+    conf = np.ones(h) if confidence is None else np.clip(np.asarray(confidence, np.float64), 0.02, 1)
+    sigma = p.measurement_sigma / np.sqrt(conf)
+    prior = (state.weights[..., None] * parts[..., :2]).sum(axis=1)
+    maps, origin = ncc_maps(gray, state.templates, prior, p.search_radius)
+    ncc = lookup(maps, origin, parts[..., :2])
+    d2 = ((parts[..., :2] - z[:, None]) ** 2).sum(-1)
+    log_w = np.log(state.weights + 1e-300) + p.sharpness * (ncc - 1) - 0.5 * d2 / sigma[:, None] ** 2
+    log_w -= log_w.max(axis=1, keepdims=True)
+    w = np.exp(log_w)
+    w /= w.sum(axis=1, keepdims=True)
+    estimate = (w[..., None] * parts[..., :2]).sum(axis=1)
+    ess = 1.0 / (w**2).sum(axis=1)
+    low = ess < p.resample_threshold * n
+    if low.any():
+        idx = systematic_resample(w[low], rng)
+        parts[low] = np.take_along_axis(parts[low], idx[..., None], axis=1)
+        w[low] = 1.0 / n
+    match = lookup(maps, origin, estimate[:, None])[:, 0]
+    templates = state.templates
+    if p.template_update > 0:
+        current = patches(gray, estimate, p.template_size)
+        templates = ((1 - p.template_update) * templates + p.template_update * current).astype(np.float32)
+    return estimate, match, ParticleState(parts, w, templates)

@@ -1,0 +1,157 @@
+"""Reference pixels and the photometric data terms of the mesh tracker (SPEC §2.3, eqs. 1–3).
+
+A :class:`Reference` is an image with the pixel table of the mesh on it;
+:func:`data_terms` gives the cost, gradient and per-triangle Gauss–Newton
+blocks of E_data at given vertex positions for the three data terms
+(``triangle_sum``: the paper's eq. 2; ``per_pixel``: Sibbing et al.;
+``normalised``: per pixel after subtracting each triangle's mean), with an
+optional global gain and bias and a Huber weight.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import scipy.sparse as sp
+
+from nodes.capture.mesh_model import MeshModel
+from nodes.capture.raster import PixelTable, pixel_table, sample_bilinear
+from nodes.types import Frame
+
+_PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
+_PAIR_INDEX = np.array([[_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
+
+
+def frame_stack(frame: Frame) -> np.ndarray:
+    """(H, W, 3) float32 [I, ∂I/∂x, ∂I/∂y] of a frame, computed once and shared."""
+    def build() -> np.ndarray:
+        gx, gy = frame.gradients
+        return cv2.merge([frame.gray, gx, gy])
+    return frame.shared("intensity_gradient_stack", build)
+
+
+@dataclass
+class Reference:
+    """A reference image with the pixel table of the mesh on it.
+
+    The per-triangle sums the normal equations need are sparse products
+    prepared here once: ``sum_matrix`` (F, N) sums pixels per triangle,
+    ``bary_matrix`` (3F, N) weights them by β_k, ``pair_matrix`` (6F, N) by
+    β_k β_m (k ≤ m); ``triangle_scale`` is 1 / the mean pixel count of the
+    covered triangles (the triangle-sum residuals' scale).
+    """
+
+    table: PixelTable
+    intensity: np.ndarray
+    sum_matrix: sp.csr_matrix
+    bary_matrix: sp.csr_matrix
+    pair_matrix: sp.csr_matrix
+    triangle_scale: float
+
+
+def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
+                   step: int = 1, min_gradient: float = 0.0) -> Reference:
+    """The reference pixels of a mesh on a frame, keeping those with |∇I| ≥ ``min_gradient``."""
+    table = pixel_table(vertices, triangles, frame.shape, step)
+    ij = table.xy.astype(np.intp)
+    if min_gradient > 0:
+        gx, gy = frame.gradients
+        keep = np.hypot(gx[ij[:, 1], ij[:, 0]], gy[ij[:, 1], ij[:, 0]]) >= min_gradient
+        table = table.subset(keep)
+        ij = ij[keep]
+    b, tri = table.bary, table.triangle
+    n, f = len(tri), len(triangles)
+    cols = np.arange(n)
+    ones = sp.csr_matrix((np.ones(n), (tri, cols)), shape=(f, n))
+    bary = sp.csr_matrix((b.T.ravel(), ((np.arange(3)[:, None] * f + tri).ravel(), np.tile(cols, 3))),
+                         shape=(3 * f, n))
+    pairs = np.stack([b[:, k] * b[:, m] for k, m in _PAIRS])
+    pair = sp.csr_matrix((pairs.ravel(), ((np.arange(6)[:, None] * f + tri).ravel(), np.tile(cols, 6))),
+                         shape=(6 * f, n))
+    covered = table.counts[table.counts > 0]
+    scale = 1.0 / max(float(covered.mean()), 1.0) if covered.size else 1.0
+    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair, scale)
+
+
+def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
+    """(F, 6, 3) sums of β_k β_m · (gx², gx gy, gy²) → (F, 6, 6) Hessian blocks (dof = 2k + axis)."""
+    f = len(moments)
+    m = moments[:, _PAIR_INDEX]
+    out = np.empty((f, 3, 2, 3, 2))
+    out[:, :, 0, :, 0] = m[..., 0]
+    out[:, :, 0, :, 1] = m[..., 1]
+    out[:, :, 1, :, 0] = m[..., 1]
+    out[:, :, 1, :, 1] = m[..., 2]
+    return out.reshape(f, 6, 6)
+
+
+def _per_vertex(stacked: np.ndarray, f: int) -> np.ndarray:
+    """(3F, 2) sums Σ β_k · v_a → (F, 6) in dof order 2k + a."""
+    return stacked.reshape(3, f, 2).transpose(1, 0, 2).reshape(f, 6)
+
+
+def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool) -> tuple[np.ndarray, float]:
+    """Residual I_r − (gain·I + bias) per pixel, with the least-squares gain and bias, and the gain."""
+    value = s[:, 0]
+    gain, bias = 1.0, 0.0
+    if photometric and len(value) > 2:
+        vm, im = value.mean(), ref.intensity.mean()
+        var = float(((value - vm) ** 2).mean())
+        gain = float(((value - vm) * (ref.intensity - im)).mean()) / var if var > 1e-9 else 1.0
+        bias = im - gain * vm
+    return ref.intensity - (gain * value + bias), gain
+
+
+def _residual_cost(ref: Reference, r: np.ndarray, kind: str) -> float:
+    """E_data of one reference from its per-pixel residuals (N,), for each data term."""
+    if kind == "triangle_sum":
+        rt = (ref.sum_matrix @ r) * ref.triangle_scale
+        return float(rt @ rt)
+    if kind == "normalised":
+        return float(r @ r - ((ref.sum_matrix @ r) ** 2 / np.maximum(ref.table.counts, 1)).sum())
+    return float(r @ r)
+
+
+def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, photometric: bool) -> float:
+    """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
+    stack = frame_stack(frame)
+    cost = 0.0
+    for ref in refs:
+        s = sample_bilinear(stack, ref.table.warp(x))[:, :1].astype(np.float64)
+        cost += _residual_cost(ref, _photometric_residual(ref, s, photometric)[0], kind)
+    return cost
+
+
+def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
+               kind: str, photometric: bool, robust: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
+    """Cost, gradient (n,) and per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions."""
+    stack = frame_stack(frame)
+    f = len(model.mesh.triangles)
+    cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
+    for ref in refs:
+        s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
+        r, gain = _photometric_residual(ref, s, photometric)
+        g = gain * s[:, 1:]
+        if kind == "triangle_sum":
+            ut = _per_vertex(ref.bary_matrix @ g, f) * ref.triangle_scale
+            rt = (ref.sum_matrix @ r) * ref.triangle_scale
+            blocks += ut[:, :, None] * ut[:, None, :]
+            gt = -ut * rt[:, None]
+        else:
+            if robust > 0:
+                scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
+                w = np.sqrt(np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12)))
+                g, r = g * w[:, None], r * w
+            gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
+            blocks += _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
+            gt = -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f)
+            if kind == "normalised":
+                u_sum = _per_vertex(ref.bary_matrix @ g, f)
+                n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
+                blocks -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
+                gt += u_sum * ((ref.sum_matrix @ r) / n_t)[:, None]
+        cost += _residual_cost(ref, r, kind)
+        grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
+    return cost, grad, blocks

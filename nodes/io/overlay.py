@@ -1,0 +1,20 @@
+"""Drawing a tracked mesh over a frame (the overlay videos)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def draw_mesh(bgr: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
+              features: np.ndarray | None = None, colour: tuple[int, int, int] = (80, 220, 80),
+              scale: int = 1) -> np.ndarray:
+    """The image with the mesh edges (and feature points) drawn, anti-aliased."""
+    out = bgr.copy()
+    shift = 4
+    pts = np.rint(np.asarray(vertices, np.float64) * (1 << shift)).astype(np.int32)
+    cv2.polylines(out, list(pts[triangles]), True, colour, scale, cv2.LINE_AA, shift)
+    if features is not None:
+        for x, y in np.rint(np.asarray(features) * (1 << shift)).astype(np.int32):
+            cv2.circle(out, (int(x), int(y)), 2 << shift, (40, 40, 255), -1, cv2.LINE_AA, shift)
+    return out
