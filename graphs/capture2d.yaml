@@ -8,6 +8,7 @@ inputs:
   video: {required: true, description: "video file, image glob or camera:N"}
   points: {default: null, description: "first-frame points (.pts, .json or .csv; 68 iBUG or 44) instead of the ASM on the first frame"}
   vertices: {default: 300, description: approximate mesh vertex count}
+  anchor_debias: {default: false, description: "with -i points=FILE: keep those points' offset from the per-frame landmark fit (they are corrections to keep); false: the fit also corrects a start that is off"}
 nodes:
   src:
     type: CameraPair
@@ -18,7 +19,7 @@ nodes:
     inputs: {frame: src.frame, redetect: capture.lost@prev}
   capture:
     include: capture_core.yaml
-    with: {vertices: "${vertices}"}
+    with: {vertices: "${vertices}", anchor_debias: "${anchor_debias}"}
     inputs: {frame: src.frame, init: init.points}
   metrics:
     type: Metrics

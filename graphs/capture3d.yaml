@@ -14,6 +14,7 @@ inputs:
   calibration: {required: true, description: "stereo calibration, OpenCV YAML (nodeflow calibrate)"}
   points: {default: null, description: "left first-frame points (.pts, .json or .csv) instead of the ASM"}
   vertices: {default: 300, description: approximate mesh vertex count}
+  anchor_debias: {default: false, description: "with -i points=FILE: keep those points' offset from the per-frame landmark fit (they are corrections to keep); false: the fit also corrects a start that is off"}
 nodes:
   src:
     type: CameraPair
@@ -24,7 +25,7 @@ nodes:
     inputs: {frame: src.frame, redetect: left.lost@prev}
   left:
     include: capture_core.yaml
-    with: {vertices: "${vertices}"}
+    with: {vertices: "${vertices}", anchor_debias: "${anchor_debias}"}
     inputs: {frame: src.frame, init: init.points}
   match:
     type: StereoMatch

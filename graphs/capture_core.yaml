@@ -6,6 +6,7 @@ name: capture_core
 description: LK + ParticleFilter + LaplacianInit + LMMeshTracker on one view
 inputs:
   vertices: {default: 300, description: approximate mesh vertex count}
+  anchor_debias: {default: true, description: "keep the init points' offset from the landmark fit (init points that are the convention: ground truth, corrected points); capture2d sets it false for ASM detections"}
 stream_inputs:
   frame: the frames
   init: first-frame feature points (44, px)
@@ -21,6 +22,10 @@ nodes:
       prev_frame: inputs.frame@prev
       prev_points: features.points@prev
       init: inputs.init
+  anchor:
+    type: LandmarkAnchor
+    params: {debias: "${anchor_debias}"}
+    inputs: {frame: inputs.frame, points: lk.points, init: inputs.init}
   pf:
     type: ParticleFilter
     inputs:
@@ -40,13 +45,14 @@ nodes:
       guess: guess.vertices
       prev_frame: inputs.frame@prev
       prev_vertices: lm.vertices@prev
+      anchor: anchor.anchor
   features:
     type: FeatureVertices
     inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices}
   monitor:
     type: TrackingMonitor
     inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices, residual: lm.residual,
-             confidence: lk.confidence}
+             confidence: lk.confidence, anchor: anchor.anchor, anchor_score: anchor.score}
 outputs:
   mesh: mesh.mesh
   vertices: monitor.valid_vertices

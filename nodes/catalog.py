@@ -8,6 +8,7 @@ from nodes.deform3d import Deform3D
 from nodes.delaunay import Delaunay
 from nodes.feature_vertices import FeatureVertices
 from nodes.head_target import HeadTarget
+from nodes.landmark_anchor import LandmarkAnchor
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
 from nodes.lk_tracker import LKTracker
@@ -30,8 +31,8 @@ from nodes.tracking_monitor import TrackingMonitor
 from nodes.triangulate import Triangulate
 
 __nodeflow_nodes__ = [
-    CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,
-    ParticleFilter, LaplacianInit, LMMeshTracker, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
+    CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker, ParticleFilter,
+    LaplacianInit, LMMeshTracker, LandmarkAnchor, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
     CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
     Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
 ]

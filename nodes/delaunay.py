@@ -41,6 +41,8 @@ class Delaunay(Node):
         model_config = ConfigDict(extra="forbid")
         markup: str = Field("capture44", description="markup that names outline and holes")
         vertices: int = Field(300, ge=50, le=20000, description="approximate vertex count")
+        min_triangle_area: float = Field(40.0, ge=0, description="fewer vertices on small faces: triangles "
+                                         "average at least this, px² (0: always `vertices`)")
         min_angle: float = Field(30.0, ge=10, le=34, description="minimum triangle angle, deg")
         holes: list[str] = Field(default_factory=list, description="markup holes to leave out")
         rebuild: bool = Field(False, description="triangulate anew on every re-detection")
@@ -60,7 +62,8 @@ class Delaunay(Node):
         if self._first is not None and not p.rebuild:
             return {"mesh": repose(self._first, points)}
         try:
-            mesh = build_mesh(points, self.markup, p.vertices, p.min_angle, tuple(p.holes))
+            mesh = build_mesh(points, self.markup, p.vertices, p.min_angle, tuple(p.holes),
+                              p.min_triangle_area)
         except MeshingError as exc:
             raise UserError(f"Delaunay: {exc}") from exc
         self._first = mesh

@@ -61,7 +61,7 @@ from nodeflow.ports import Input, Output, Value
 from nodes.capture.lm import LMParams, track_frame
 from nodes.capture.mesh_model import MeshModel
 from nodes.capture.photometric import Reference, make_reference
-from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
+from nodes.types import FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
 
 class LMMeshTracker(Node):
@@ -74,6 +74,8 @@ class LMMeshTracker(Node):
     guess = Input(VERTICES, optional=True, description="initial guess (LaplacianInit)")
     prev_frame = Input(FRAME, optional=True, description="previous frame (back edge)")
     prev_vertices = Input(VERTICES, optional=True, description="previous result (back edge)")
+    anchor = Input(POINTS, optional=True, description="an independent landmark estimate this frame, px "
+                   "(LandmarkAnchor): pulls the feature vertices (anchor_weight)")
     vertices = Output(VERTICES, description="tracked vertices, px")
     residual = Output(Value(float), description="final cost per reference pixel, gray levels²")
 
@@ -87,7 +89,8 @@ class LMMeshTracker(Node):
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh, guess: np.ndarray | None = None,
                 prev_frame: Frame | None = None,
-                prev_vertices: np.ndarray | None = None) -> dict[str, Any]:
+                prev_vertices: np.ndarray | None = None,
+                anchor: np.ndarray | None = None) -> dict[str, Any]:
         p = self.params
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
                 or len(prev_vertices) != mesh.n_vertices:
@@ -107,7 +110,9 @@ class LMMeshTracker(Node):
             refs.append(self._first)
         if p.reference in ("previous", "both") and prev_frame is not None:
             refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step, p.min_gradient))
-        x, cost = track_frame(self._model, refs, frame, starts, x_prev, p)
+        if anchor is not None and len(anchor) != len(mesh.feature_index):
+            anchor = None
+        x, cost = track_frame(self._model, refs, frame, starts, x_prev, p, anchor)
         self._before_prev = x_prev
         pixels = sum(len(r.intensity) for r in refs)
         return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1)}

@@ -1,22 +1,35 @@
 """TrackingMonitor: per-frame validity, loss declaration, and the re-detection request.
 
-Two signals declare the face lost: the median forward–backward confidence
-of the LK feature points falls below ``min_confidence`` (after a cut or an
-occlusion LK cannot track back to where it started), or the mesh tracker's
-photometric residual (per reference pixel, after the gain/bias fit) jumps
-above ``ratio`` times its median over the last ``window`` valid frames (and
-the absolute ``floor``). Expressions raise the residual gradually (teeth,
-wrinkles); a cut or an occluder raises it at once. A lost face stays lost until a
-new mesh arrives (a re-detection): frames in between are invalid and their
-vertices are withheld, never invented. ``lost`` feeds the detector's
-``redetect`` through a back edge.
+A frame is valid only when every check passes; the first that fails
+declares the face lost:
+
+* the median forward–backward confidence of the LK feature points falls
+  below ``min_confidence`` (after a cut LK cannot track back to where it
+  started);
+* the mesh tracker's photometric residual (per reference pixel, after the
+  gain/bias fit) jumps above ``ratio`` times its median over the last
+  ``window`` valid frames (and the absolute ``floor``): expressions raise it
+  gradually, a cut at once;
+* a triangle of the mesh is folded (inverted against its reference
+  orientation): the mesh is no longer a map of the face;
+* the tracked feature points and the per-frame landmark estimate
+  (``anchor``, LandmarkAnchor) disagree: the median point distance exceeds
+  ``max_disagreement`` times the estimate's RMS radius — the mesh has left
+  the face the landmark fit sees;
+* the landmark fit's ``anchor_score`` exceeds ``max_anchor_score``: what the
+  mesh covers does not look like a face (the periodic face check).
+
+A lost face stays lost until a new mesh arrives (a re-detection): frames in
+between are invalid and their vertices are withheld, never invented.
+``lost`` feeds the detector's ``redetect`` through a back edge; ``reason``
+says which check failed (empty on valid frames).
 
 YAML::
 
     monitor:
       type: TrackingMonitor
       inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices, residual: lm.residual,
-               confidence: lk.confidence}
+               confidence: lk.confidence, anchor: anchor.anchor, anchor_score: anchor.score}
 """
 
 from __future__ import annotations
@@ -28,7 +41,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.types import CONFIDENCE, MESH, VERTICES, Mesh
+from nodes.capture.folds import folded
+from nodes.geometry import signed_areas
+from nodes.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 
 
 class TrackingMonitor(Node):
@@ -40,14 +55,23 @@ class TrackingMonitor(Node):
         floor: float = Field(100.0, ge=0, description="residuals below this never mean lost, gray²")
         min_confidence: float = Field(0.3, ge=0, le=1, description="lost when median LK confidence is lower")
         window: int = Field(5, ge=1, description="recent valid frames whose residual median is the baseline")
+        max_disagreement: float = Field(0.12, gt=0, description="lost when the median distance between the "
+                                        "feature vertices and the landmark estimate exceeds this share "
+                                        "of the estimate's RMS radius")
+        max_anchor_score: float = Field(1.2, gt=0, description="lost when the landmark fit's score is "
+                                        "higher (no face under the mesh)")
+        folds: bool = Field(True, description="lost when a triangle is folded (inverted)")
 
     mesh = Input(MESH, description="the mesh (hold it with @latest)")
     vertices = Input(VERTICES, description="tracked vertices, px")
     residual = Input(Value(float), description="tracker residual, gray levels²")
     confidence = Input(CONFIDENCE, optional=True, description="LK confidence per feature point")
+    anchor = Input(POINTS, optional=True, description="the per-frame landmark estimate, px (LandmarkAnchor)")
+    anchor_score = Input(Value(float), optional=True, description="its fit score (LandmarkAnchor.score)")
     valid_vertices = Output(VERTICES, description="the vertices, on valid frames only")
     valid = Output(Value(bool), description="whether this frame's mesh is trusted")
     lost = Output(Value(bool), description="true from the frame the face is lost until a new mesh")
+    reason = Output(Value(str), description="the check that failed ('' on valid frames)")
 
     def open(self) -> None:
         self.reset()
@@ -58,20 +82,44 @@ class TrackingMonitor(Node):
         self._lost = False
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray, residual: float,
-                confidence: np.ndarray | None = None) -> dict[str, Any]:
+                confidence: np.ndarray | None = None, anchor: np.ndarray | None = None,
+                anchor_score: float | None = None) -> dict[str, Any]:
         p = self.params
         if mesh is not self._mesh:
             self._mesh, self._history, self._lost = mesh, [], False
+            self._areas = signed_areas(mesh.vertices, mesh.triangles)
+        reason = ""
         if not self._lost:
-            baseline = float(np.median(self._history)) if self._history else None
-            too_high = baseline is not None and residual > max(p.ratio * baseline, p.floor)
-            unsure = confidence is not None and float(np.median(confidence)) < p.min_confidence
-            broken = not np.isfinite(vertices).all()
-            if too_high or unsure or broken:
+            reason = self._failed_check(mesh, vertices, residual, confidence, anchor, anchor_score)
+            if reason:
                 self._lost = True
             elif residual > 0:
                 self._history = [*self._history[-(p.window - 1):], residual]
-        out: dict[str, Any] = {"valid": not self._lost, "lost": self._lost}
+        out: dict[str, Any] = {"valid": not self._lost, "lost": self._lost, "reason": reason}
         if not self._lost:
             out["valid_vertices"] = vertices
         return out
+
+    def _failed_check(self, mesh: Mesh, vertices: np.ndarray, residual: float,
+                      confidence: np.ndarray | None, anchor: np.ndarray | None,
+                      anchor_score: float | None) -> str:
+        """The name of the first check this frame fails, or ''."""
+        p = self.params
+        if not np.isfinite(vertices).all():
+            return "vertices not finite"
+        baseline = float(np.median(self._history)) if self._history else None
+        if baseline is not None and residual > max(p.ratio * baseline, p.floor):
+            return "photometric residual jumped"
+        if confidence is not None and float(np.median(confidence)) < p.min_confidence:
+            return "feature points lost by LK"
+        if p.folds and folded(vertices, mesh.triangles, self._areas).any():
+            return "folded triangle"
+        if anchor is not None and len(anchor) == len(mesh.feature_index):
+            a = np.asarray(anchor, np.float64)
+            radius = float(np.sqrt(((a - a.mean(axis=0)) ** 2).sum(axis=1).mean()))
+            gap = float(np.median(np.linalg.norm(vertices[mesh.feature_index] - a, axis=1)))
+            if gap > p.max_disagreement * radius:
+                return "tracked features and landmark fit disagree"
+        if anchor_score is not None and anchor_score > p.max_anchor_score:
+            return "no face under the mesh (landmark fit score)"
+        return ""

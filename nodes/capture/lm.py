@@ -12,6 +12,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodes.capture.folds import folded, limit_step
 from nodes.capture.mesh_model import MeshModel
 from nodes.capture.photometric import Reference, data_cost, data_terms
 from nodes.types import Frame
@@ -38,19 +39,59 @@ class LMParams(BaseModel):
     tolerance: float = Field(0.05, gt=0, description="stop when no vertex moves more than this, px")
     min_gradient: float = Field(0.0, ge=0, description="use only reference pixels with a gradient of "
                                 "at least this, gray levels/px (flat pixels add cost, little information)")
+    anchor_weight: float = Field(10.0, ge=0, description="weight of the landmark anchor on the feature "
+                                 "vertices, relative to the data curvature (0: none)")
+    anchor_slack: float = Field(0.06, ge=0, description="free radius around each anchor point, share of "
+                                "the anchor points' RMS radius")
+    anchor_width: float = Field(0.15, gt=0, description="Cauchy width of the anchor term beyond the "
+                                "slack, share of the anchor points' RMS radius")
+    min_area_ratio: float = Field(0.02, ge=0, lt=1, description="no triangle may shrink below this share "
+                                  "of its reference area or invert (orientation-preserving steps)")
     robust: float = Field(0.0, ge=0, description="Huber threshold in robust std of the residual "
                           "(pixels that do not match — teeth, silhouette — weigh less); 0: least squares")
 
 
 
+def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: float,
+                width: float) -> tuple[float, np.ndarray, np.ndarray]:
+    """Cost, gradient (n,) and Gauss–Newton diagonal (n,) of the anchor term at (V, 2) positions.
+
+    For each feature vertex ``h`` with anchor point ``a_h`` (H, 2), the
+    distance beyond a free radius ``slack`` (px), ``r_h = max(0, ‖x_h − a_h‖ − slack)``,
+    costs ``c² log(1 + r_h² / c²)`` (a Cauchy loss of width ``c`` px). Within
+    the slack the photometric tracking alone decides (the anchor's own noise
+    does not reach a well-tracked face); beyond it the anchor pulls, and a
+    feature vertex the anchor gets badly wrong is barely pulled. The
+    Gauss–Newton weight is ``r / (‖x_h − a_h‖ (1 + r²/c²))`` (iteratively
+    reweighted, positive).
+    """
+    h = model.mesh.feature_index
+    d = x[h] - anchor
+    dist = np.sqrt((d**2).sum(axis=1))
+    r = np.maximum(dist - slack, 0.0)
+    q = 1.0 + r**2 / width**2
+    w = r / np.maximum(dist, 1e-9) / q
+    grad = np.zeros(model.n)
+    diag = np.zeros(model.n)
+    grad[2 * h], grad[2 * h + 1] = w * d[:, 0], w * d[:, 1]
+    diag[2 * h] = diag[2 * h + 1] = w
+    return float(width**2 * np.log(q).sum()), grad, diag
+
+
 def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: list[np.ndarray],
-                x_prev: np.ndarray, params: LMParams) -> tuple[np.ndarray, float]:
-    """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``.
+                x_prev: np.ndarray, params: LMParams,
+                anchor: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``, folding no triangle.
 
     Returns (positions, final cost). Starting from the candidate of lowest
     photometric cost (a residual evaluation each, no derivatives) keeps a bad
     initial guess — a feature point that jumped — from leading LM into a
-    wrong local minimum.
+    wrong local minimum. ``anchor`` (H, 2), an independent landmark estimate
+    of this frame, adds :func:`anchor_term` on the feature vertices. Every
+    step is limited (:func:`~nodes.capture.folds.limit_step`) so that no
+    triangle shrinks below ``min_area_ratio`` of its reference area: a start
+    that folds is replaced by the step towards it from ``x_prev``, so a
+    fold-free mesh stays fold-free.
     """
     x_prev = np.asarray(x_prev, np.float64)
     u = model.bandwidth
@@ -64,13 +105,30 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             scale = params.lam * max(float(bands[u].mean()), 1e-12) / trace
             sc, sg, smooth = model.smoothness(pos, x_prev, params.smoothness, params.eps)
             cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
+        nonlocal anchor_scale
+        if anchor_scale < 0:
+            anchor_scale = params.anchor_weight * max(float(bands[u].mean()), 1e-12)
+        if anchor_scale:
+            ac, ag, adiag = anchor_term(model, pos, anchor, slack, width)
+            cost, grad = cost + anchor_scale * ac, grad + anchor_scale * ag
+            bands = bands.copy()
+            bands[u, model.rank] += anchor_scale * adiag
         return cost, grad, bands
 
+    anchor_scale, width, slack = 0.0, 1.0, 0.0
+    if anchor is not None and params.anchor_weight > 0:
+        anchor = np.asarray(anchor, np.float64)
+        radius = float(np.sqrt(((anchor - anchor.mean(axis=0)) ** 2).sum(axis=1).mean()))
+        width, slack = params.anchor_width * radius, params.anchor_slack * radius
+        anchor_scale = -1.0  # set from the data curvature at the start (below), then kept
+    triangles, areas, ratio = model.mesh.triangles, model.reference_areas, params.min_area_ratio
     candidates = [np.asarray(s, np.float64) for s in starts]
     if len(candidates) > 1:
         x = min(candidates, key=lambda c: data_cost(refs, frame, c, params.data_term, params.photometric))
     else:
         x = candidates[0]
+    if folded(x, triangles, areas, ratio).any() and not folded(x_prev, triangles, areas, ratio).any():
+        x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
     x = x.copy()
     cost, grad, bands = evaluate(x)
     mu = 1e-3
@@ -79,7 +137,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         floor = 1e-9 * max(float(diag.max()), 1.0)
         damped = bands.copy()
         damped[u] = diag + mu * np.maximum(diag, floor) + floor
-        step = model.solve(damped, -grad).reshape(-1, 2)
+        step = limit_step(x, model.solve(damped, -grad).reshape(-1, 2), triangles, areas, ratio)
         candidate = x + step
         new_cost, new_grad, new_bands = evaluate(candidate)
         if new_cost < cost:

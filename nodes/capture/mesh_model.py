@@ -13,6 +13,7 @@ from scipy.linalg import solveh_banded
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from nodes.capture.harmonic import laplace_beltrami
+from nodes.geometry import signed_areas
 from nodes.types import Mesh
 
 
@@ -55,6 +56,7 @@ class MeshModel:
                            + self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
         self.harmonic_bands = self.to_bands(self.harmonic_h)
         self.harmonic_trace = float(self.harmonic_h.diagonal().mean())
+        self.reference_areas = signed_areas(v, t)
 
     def _harmonic_operators(self, v: np.ndarray, t: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """Interior rows of the cotangent Laplacian (unit diagonal) and boundary rows of the umbrella.

@@ -29,7 +29,7 @@ def polygon_area(poly: np.ndarray) -> float:
 
 
 def build_mesh(points: np.ndarray, markup: Markup, target_vertices: int = 300,
-               min_angle: float = 30.0, holes: tuple[str, ...] = ()) -> Mesh:
+               min_angle: float = 30.0, holes: tuple[str, ...] = (), min_triangle_area: float = 0.0) -> Mesh:
     """Triangulate the face region bounded by the markup outline.
 
     Parameters
@@ -40,6 +40,10 @@ def build_mesh(points: np.ndarray, markup: Markup, target_vertices: int = 300,
         Gives the outline and hole polygons.
     target_vertices : int
         Approximate vertex count (the maximum triangle area is adjusted to it).
+    min_triangle_area : float
+        Fewer vertices on a small face, so that triangles average at least
+        this many px² (a triangle of a few pixels carries no photometric
+        information); 0: always ``target_vertices``.
     min_angle : float
         Minimum triangle angle, degrees (Triangle's quality bound).
     holes : tuple of str
@@ -69,6 +73,8 @@ def build_mesh(points: np.ndarray, markup: Markup, target_vertices: int = 300,
     spec: dict[str, Any] = {"vertices": pts, "segments": np.concatenate(segments)}
     if hole_seeds:
         spec["holes"] = np.asarray(hole_seeds)
+    if min_triangle_area > 0:
+        target_vertices = int(max(min(target_vertices, area / (1.9 * min_triangle_area)), len(pts) + 10))
     max_area = area / (1.9 * target_vertices)
     for _ in range(3):
         result = triangle.triangulate(spec, f"pq{min_angle:g}a{max_area:.6f}Q")

@@ -89,3 +89,48 @@ def test_a_clip_without_a_face_in_a_batch_is_reported_not_fatal(shared_data, tmp
     assert "no face was found" in runs["no_face"]["error"]
     assert runs["carphone_pristine"]["status"] == "ok"
     assert np.load(out / "carphone_pristine" / "capture.npz")["valid"].all()
+
+
+def _folded_valid_frames(out) -> int:
+    from nodes.capture.folds import folded
+    from nodes.geometry import signed_areas
+
+    cap = np.load(out / "capture.npz")
+    areas = signed_areas(cap["reference_vertices"], cap["triangles"])
+    return sum(int(folded(v, cap["triangles"], areas).any())
+               for v, ok in zip(cap["vertices"], cap["valid"], strict=True) if ok)
+
+
+def test_real_clips_stay_on_the_face_against_the_reference_trackers(shared_data, tmp_path):
+    from nodes.evaluate_commands import score_run
+
+    limits = {"single_face.mp4": (0.040, 0.07), "carphone_pristine.mp4": (0.07, 0.12)}
+    for clip, (mean_limit, frame_limit) in limits.items():
+        code, out = _capture(shared_data, clip, tmp_path / clip)
+        assert code == 0
+        score = score_run(out, shared_data / "reference" / clip.replace(".mp4", ".npz"))
+        summary = score.summary()
+        assert summary["nme_mean"] <= mean_limit, (clip, summary)
+        assert summary["nme_max"] <= frame_limit, (clip, summary)
+        assert summary["valid_frames"] >= 0.9 * summary["frames"], (clip, summary)
+        assert _folded_valid_frames(out) == 0
+
+
+def test_a_shifted_start_is_pulled_back_onto_the_face(shared_data, tmp_path):
+    from nodes.evaluate_commands import score_run
+    from nodes.evaluation.reference import load_reference
+
+    reference = shared_data / "reference" / "single_face.npz"
+    first = load_reference(reference).mean()[0]
+    iod = np.linalg.norm(first[36] - first[45])
+    shifted = first + [0.12 * iod, -0.08 * iod]
+    points = tmp_path / "shifted.json"
+    points.write_text(json.dumps({"points": shifted.tolist()}))
+    out = tmp_path / "out"
+    video = shared_data / "video" / "single_face.mp4"
+    code = main(["run", str(GRAPHS / "capture2d.yaml"), "-i", f"video={video}", "-i", f"points={points}",
+                 "-o", str(out), "--no-progress"])
+    assert code == 0
+    nme = score_run(out, reference).capture
+    assert nme[0] > 0.13
+    assert np.nanmax(nme[5:]) < 0.06, np.round(nme[:10], 3)

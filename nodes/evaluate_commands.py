@@ -1,0 +1,120 @@
+"""``nodeflow evaluate RUN_DIR``: score a capture against reference landmarks of the same clip.
+
+Registered through the ``nodeflow.commands`` entry point::
+
+    nodeflow evaluate runs/carphone --reference ../shared/data/reference/carphone_pristine.npz
+
+Without ``--reference`` the shared data's ``reference/<clip>.npz`` is used
+when the run's video has one. Writes ``reference_score.json`` (the summary
+and the per-frame NME, ``null`` where undefined) and ``reference_nme.png``
+(the per-frame curve beside the trackers' own disagreement, invalid frames
+shaded) into the run folder and prints the summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from nodeflow.errors import EXIT_OK, UserError
+from nodes.evaluation.reference import ReferenceError, ReferenceScore, load_reference, score_capture
+from nodes.markup import load_markup
+from nodes.shared_data import shared_data_dir
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``evaluate`` to the ``nodeflow`` command line."""
+    ev = sub.add_parser("evaluate", help="score a capture run against reference landmarks (NME per frame)")
+    ev.add_argument("run_dir", type=Path, help="a run folder holding capture.npz")
+    ev.add_argument("--reference", type=Path, default=None,
+                    help="reference landmarks .npz (default: the shared data's reference/<clip>.npz)")
+    ev.add_argument("--markup", default="capture44", help="markup of the capture's feature points")
+    ev.add_argument("--no-plot", action="store_true", help="write no reference_nme.png")
+    ev.set_defaults(handler=_evaluate)
+
+
+def _clip_reference(run_dir: Path) -> Path:
+    manifest = run_dir / "manifest.json"
+    video = None
+    if manifest.is_file():
+        graph = json.loads(manifest.read_text()).get("graph") or {}
+        video = (graph.get("inputs") or {}).get("video")
+    root = shared_data_dir()
+    if video is None or root is None:
+        raise UserError(f"{run_dir}: no --reference given and none found for the run's input; pass "
+                        "--reference FILE.npz")
+    path = root / "reference" / f"{Path(str(video)).stem}.npz"
+    if not path.is_file():
+        raise UserError(f"no reference landmarks for {video} (looked for {path}); pass --reference")
+    return path
+
+
+def score_run(run_dir: Path, reference: Path, markup_name: str = "capture44") -> ReferenceScore:
+    """The :class:`ReferenceScore` of a run folder's ``capture.npz`` against a reference file."""
+    capture = run_dir / "capture.npz"
+    if not capture.is_file():
+        raise UserError(f"{run_dir}: no capture.npz (is it a capture run folder?)")
+    with np.load(capture) as data:
+        missing = {"vertices", "valid", "feature_index"} - set(data.files)
+        if missing:
+            raise UserError(f"{capture}: no {', '.join(sorted(missing))} array")
+        points = data["vertices"][:, data["feature_index"]]
+        valid = data["valid"]
+    try:
+        return score_capture(points, valid, load_reference(reference), load_markup(markup_name))
+    except ReferenceError as exc:
+        raise UserError(str(exc)) from exc
+
+
+def plot_score(score: ReferenceScore, title: str, path: Path) -> None:
+    """Per-frame NME of the capture and of the trackers against each other; invalid frames shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 3.2), dpi=110)
+    t = np.arange(len(score.capture))
+    for i in np.flatnonzero(~score.valid):
+        ax.axvspan(i - 0.5, i + 0.5, color="0.85", lw=0)
+    ax.plot(t, 100 * score.trackers, color="0.45", lw=1.2, label="the two trackers against each other")
+    ax.plot(t, 100 * score.capture, color="tab:red", lw=1.6, label="capture against their mean")
+    ax.set_xlabel("frame")
+    ax.set_ylabel("NME, % of the outer-eye-corner distance")
+    ax.set_title(title + " (gray: frames the capture marks invalid)", fontsize=9)
+    ax.set_xlim(-0.5, len(t) - 0.5)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _jsonable(x: np.ndarray) -> list:
+    return [None if not np.isfinite(v) else round(float(v), 5) for v in x]
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    run_dir = args.run_dir
+    reference = args.reference or _clip_reference(run_dir)
+    score = score_run(run_dir, reference, args.markup)
+    summary = score.summary()
+    report = {"reference": str(reference), "summary": summary, "nme": _jsonable(score.capture),
+              "trackers_nme": _jsonable(score.trackers), "valid": score.valid.tolist()}
+    (run_dir / "reference_score.json").write_text(json.dumps(report, indent=1))
+    if not args.no_plot:
+        plot_score(score, f"{run_dir.name} against {reference.name}", run_dir / "reference_nme.png")
+
+    def pct(v: float | None) -> str:
+        return "n/a" if v is None else f"{100 * v:.2f} %"
+
+    print(f"{run_dir}: {summary['valid_frames']} of {summary['frames']} frames valid "
+          f"({summary['missed_face_frames']} with a face marked invalid)")
+    print(f"  NME against the trackers' mean: mean {pct(summary['nme_mean'])}, median "
+          f"{pct(summary['nme_median'])}, p95 {pct(summary['nme_p95'])}, worst valid frame "
+          f"{pct(summary['nme_max'])}")
+    print(f"  the trackers against each other: mean {pct(summary['trackers_nme_mean'])}")
+    return EXIT_OK

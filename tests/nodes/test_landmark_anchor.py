@@ -1,0 +1,65 @@
+"""LandmarkAnchor: a per-frame landmark fit from the tracked pose that finds the face from an offset start."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nodes.asm.model_file import ASMModel
+from nodes.asm.track import fit_tracked
+from nodes.landmark_anchor import LandmarkAnchor
+from nodes.markup import load_markup
+from nodes.synthetic_face import SyntheticFace
+
+
+@pytest.fixture(scope="module")
+def clip(shared_data):
+    image = shared_data / "faces68" / "train" / "afw" / "1130084326_1.jpg"
+    src = SyntheticFace("s", SyntheticFace.Params(frames=3, image=str(image)))
+    src.open()
+    return [out for _, out in src.packets()]
+
+
+def _anchor(**params) -> LandmarkAnchor:
+    node = LandmarkAnchor("anchor", LandmarkAnchor.Params(**params))
+    node.open()
+    return node
+
+
+def test_the_fit_finds_the_face_from_a_shifted_and_scaled_start(clip):
+    markup = load_markup("capture44")
+    truth = markup.select(clip[1]["landmarks"]).astype(np.float64)
+    iod = np.linalg.norm(clip[1]["landmarks"][36] - clip[1]["landmarks"][45])
+    centre = truth.mean(axis=0)
+    start = (centre + 1.08 * (truth - centre) + [0.08 * iod, -0.06 * iod]).astype(np.float32)
+    node = _anchor()
+    node.process(0, frame=clip[0]["frame"], init=markup.select(clip[0]["landmarks"]))
+    out = node.process(1, frame=clip[1]["frame"], points=start)
+    from_truth = node.process(2, frame=clip[1]["frame"], points=truth.astype(np.float32))["anchor"]
+
+    def nme(points):
+        return np.linalg.norm(points - truth, axis=1).mean() / iod
+
+    assert nme(start) > 0.10
+    assert nme(out["anchor"]) < 0.5 * nme(start)
+    assert nme(out["anchor"]) < nme(from_truth) + 0.025, "about where a fit from the true pose lands"
+    assert out["score"] < 1.2
+
+
+def test_init_points_are_the_anchor_and_debias_keeps_their_offset(clip):
+    markup = load_markup("capture44")
+    init = markup.select(clip[0]["landmarks"]) + np.float32([3.0, 0.0])
+    plain, kept = _anchor(), _anchor(debias=True)
+    for node in (plain, kept):
+        assert np.array_equal(node.process(0, frame=clip[0]["frame"], init=init)["anchor"], init)
+    tracked = markup.select(clip[1]["landmarks"])
+    a = plain.process(1, frame=clip[1]["frame"], points=tracked)["anchor"]
+    b = kept.process(1, frame=clip[1]["frame"], points=tracked)["anchor"]
+    selection = markup.select(np.eye(68), np.float64)
+    fit0 = fit_tracked(ASMModel.load(), clip[0]["frame"].gray_u8, init, selection)
+    assert np.allclose(b - a, init - selection @ fit0.points, atol=1e-3)
+
+
+def test_variant_none_is_the_papers_pure_tracking(clip):
+    node = _anchor(variant="none")
+    assert node.process(0, frame=clip[0]["frame"], points=np.zeros((44, 2), np.float32)) is None

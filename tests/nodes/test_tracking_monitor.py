@@ -1,0 +1,55 @@
+"""TrackingMonitor: a frame is valid only when the mesh is whole, on the face and where the landmarks are."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nodes.tracking_monitor import TrackingMonitor
+from tests.nodes.capture.test_folds import MESH
+
+
+def _monitor() -> TrackingMonitor:
+    node = TrackingMonitor("monitor", TrackingMonitor.Params())
+    node.open()
+    return node
+
+
+def _step(node, t, vertices, **extra):
+    return node.process(t, mesh=MESH, vertices=vertices.astype(np.float32), residual=10.0, **extra)
+
+
+def test_a_mesh_on_the_landmarks_stays_valid():
+    node = _monitor()
+    v = MESH.vertices.astype(np.float64)
+    for t in range(5):
+        moved = v + [2.0 * t, -t]
+        out = _step(node, t, moved, anchor=moved[MESH.feature_index] + 0.5, anchor_score=0.5)
+        assert out["valid"] and not out["lost"] and out["reason"] == ""
+
+
+def test_a_mesh_that_folds_is_declared_lost_and_stays_lost_until_a_new_mesh():
+    node = _monitor()
+    v = MESH.vertices.astype(np.float64)
+    assert _step(node, 0, v)["valid"]
+    t = MESH.triangles[len(MESH.triangles) // 2]
+    bad = v.copy()
+    bad[t[0]] = bad[t[1]] + (bad[t[1]] - bad[t[0]]) + (bad[t[2]] - bad[t[0]])
+    out = _step(node, 1, bad)
+    assert not out["valid"] and out["lost"] and out["reason"] == "folded triangle"
+    assert "valid_vertices" not in out
+    assert not _step(node, 2, v)["valid"], "lost until a re-detection brings a new mesh"
+
+
+def test_disagreeing_with_the_landmark_fit_is_lost():
+    node = _monitor()
+    v = MESH.vertices.astype(np.float64)
+    assert _step(node, 0, v, anchor=v[MESH.feature_index])["valid"]
+    out = _step(node, 1, v, anchor=v[MESH.feature_index] + [25.0, 0.0])
+    assert not out["valid"] and "disagree" in out["reason"]
+
+
+def test_no_face_under_the_mesh_is_lost():
+    node = _monitor()
+    v = MESH.vertices.astype(np.float64)
+    out = _step(node, 0, v, anchor=v[MESH.feature_index], anchor_score=3.0)
+    assert not out["valid"] and "no face" in out["reason"]
