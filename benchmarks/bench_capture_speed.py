@@ -1,6 +1,6 @@
 """Speed and memory of the monocular capture, printed and written as JSON.
 
-Per-frame time of the capture chain (LKTracker + ParticleFilter +
+Per-frame time of the capture chain (LKTracker + LandmarkAnchor + ParticleFilter +
 LaplacianInit + LMMeshTracker + FeatureVertices + TrackingMonitor, framework
 included) in streaming mode on one core (BLAS limited to one thread), the
 first frame's work (detection, meshing, factorisation) reported apart:
@@ -32,7 +32,7 @@ from nodeflow.runs import run_graph
 from nodes.shared_data import shared_data_dir
 
 ROOT = Path(__file__).resolve().parents[1]
-CHAIN = ("lk", "pf", "guess", "lm", "features", "monitor")
+CHAIN = ("lk", "anchor", "pf", "guess", "lm", "features", "monitor")
 
 
 def chain_times(profiler) -> dict:

@@ -27,6 +27,6 @@ nodes:
   out:
     type: CaptureWriter
     inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
-             confidence: capture.confidence}
+             confidence: capture.confidence, visibility: capture.visibility, anchor: capture.landmark_fit}
 outputs:
   vertices: capture.vertices

@@ -64,3 +64,5 @@ outputs:
   lk_points: lk.points
   confidence: lk.confidence
   pf_points: pf.points
+  visibility: lm.visibility
+  landmark_fit: anchor.anchor

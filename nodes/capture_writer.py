@@ -5,7 +5,11 @@ frames), ``triangles (F, 3)``, ``feature_points (T, H, 2)``, ``valid (T,)``,
 ``frame_index (T,)``, ``time_s (T,)``, ``timestamp_us (T,)``,
 ``reference_vertices (V, 2)`` and ``feature_index (H,)``; when
 connected, ``vertex_error (T, V)`` (px, against ground truth) and
-``feature_confidence (T, H)`` (the LK tracker's, 0..1); for a stereo capture
+``feature_confidence (T, H)`` (the LK tracker's, 0..1), ``visibility (T, V)``
+(0..1, the mesh tracker's: low where the face is covered or does not match
+its reference; drawn orange in the overlay) and ``landmark_fit (T, H, 2)``
+(px, the per-frame landmark estimate, on every frame it was made — also
+invalid ones); for a stereo capture
 ``vertices3d (T, V, 3) float32`` (mm, left camera frame) and
 ``reprojection_error (T, V)`` (px), and a PLY of the 3D mesh per frame
 (``capture3d/frame_00000.ply``). The CSV has one row
@@ -42,10 +46,11 @@ from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, wri
 from nodes.io.video import FrameWriter
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_ply
-from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, VERTICES3D, Frame, Mesh
+from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, VERTICES3D, Frame, Mesh
 
 # Per-frame arrays that are in capture.npz only when their inputs are connected.
-OPTIONAL = ("vertex_error", "feature_confidence", "vertices3d", "reprojection_error")
+OPTIONAL = ("vertex_error", "feature_confidence", "visibility", "vertices3d", "reprojection_error",
+            "landmark_fit")
 
 
 class CaptureWriter(Node):
@@ -69,6 +74,8 @@ class CaptureWriter(Node):
     confidence = Input(CONFIDENCE, optional=True, description="per-feature-point tracking confidence")
     vertices3d = Input(VERTICES3D, optional=True, description="triangulated vertices, mm")
     reprojection_error = Input(CONFIDENCE, optional=True, description="per-vertex reprojection error, px")
+    visibility = Input(CONFIDENCE, optional=True, description="per-vertex visibility, 0..1")
+    anchor = Input(POINTS, optional=True, description="the per-frame landmark estimate, px")
 
     def open(self) -> None:
         folder = spill_folder(self.run.out_dir)
@@ -89,7 +96,8 @@ class CaptureWriter(Node):
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
                 vertices: np.ndarray | None = None, vertex_error: np.ndarray | None = None,
                 confidence: np.ndarray | None = None, vertices3d: np.ndarray | None = None,
-                reprojection_error: np.ndarray | None = None) -> None:
+                reprojection_error: np.ndarray | None = None, visibility: np.ndarray | None = None,
+                anchor: np.ndarray | None = None) -> None:
         self._source.write(frame.bgr, frame.index, frame.fps)
         if mesh is not None and self._mesh is None:
             for _ in range(len(self._log)):
@@ -104,10 +112,11 @@ class CaptureWriter(Node):
             missing = np.full((self._mesh.n_vertices, 2), np.nan, np.float32)
             self._vertices.append(vertices if valid else missing)
         stereo = valid and vertices3d is not None
-        rows = {"vertex_error": vertex_error, "feature_confidence": confidence, "vertices3d": vertices3d,
-                "reprojection_error": reprojection_error if stereo else None}
+        rows = {"vertex_error": vertex_error, "feature_confidence": confidence, "visibility": visibility,
+                "vertices3d": vertices3d, "reprojection_error": reprojection_error if stereo else None}
         for name, row in rows.items():
             self._optional[name].append(row if valid else None)
+        self._optional["landmark_fit"].append(anchor)
         if stereo and self.params.mesh3d:
             path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
             write_ply(path, vertices3d, self._mesh.triangles, None)
@@ -119,7 +128,7 @@ class CaptureWriter(Node):
             self._csv_file.flush()
         if self.params.video:
             if valid:
-                img = draw_mesh(frame.bgr, vertices, self._mesh.triangles, features)
+                img = draw_mesh(frame.bgr, vertices, self._mesh.triangles, features, visibility=visibility)
             else:
                 img = frame.bgr.copy()
                 cv2.putText(img, "no face", (12, 32), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (40, 40, 255), 2,

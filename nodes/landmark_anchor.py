@@ -9,6 +9,12 @@ only the pose is carried over. The particle filter takes it as a second
 observation and the mesh tracker as a soft constraint on the feature
 vertices; the tracking monitor compares it with the tracked mesh.
 
+The chain starts each search from the previous fit's pose, not from the
+tracker's points, so the estimate is independent of the tracker's errors;
+every ``check_every``-th frame a face detection near it (a cascade on that
+region only) checks the chain, which restarts from the detection's fit when
+the two disagree.
+
 ``variant: none`` emits nothing: the paper's pure tracking (for ablations).
 On a frame with ``init`` points (a detection, or a file's points) the anchor
 is those points. With ``debias`` the fit is made there too and its offset
@@ -38,6 +44,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.cache import file_token
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
+from nodes.asm.detect import FaceDetector
+from nodes.asm.fit import fit_asm, start_shape
 from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
 from nodes.asm.track import fit_tracked
 from nodes.markup import load_markup
@@ -54,6 +62,14 @@ class LandmarkAnchor(Node):
         model: str | None = Field(None, description="ASM model file (.npz; default: the shipped model)")
         markup: str = Field("capture44", description="markup of the tracked points")
         every: int = Field(1, ge=1, description="fit on every n-th frame")
+        start: Literal["previous", "tracked"] = Field("previous", description="pose the search on the "
+                                                      "previous fit (independent of the tracker) or on "
+                                                      "this frame's tracked points")
+        check_every: int = Field(15, ge=0, description="every n-th frame, detect the face near the anchor "
+                                 "and restart the chain from the detection's fit when they disagree "
+                                 "(0: never)")
+        max_gap: float = Field(0.08, gt=0, description="disagreement that restarts the chain: median point "
+                               "distance, share of the points' RMS radius")
         debias: bool = Field(False, description="keep the offset between the init points and the fit on "
                              "their frame (when the init points are the convention: ground truth, a "
                              "user's corrected points); off, the fit corrects a wrong start")
@@ -70,8 +86,10 @@ class LandmarkAnchor(Node):
         markup = load_markup(self.params.markup)
         self._selection = markup.select(np.eye(68), np.float64)
         self._model = ASMModel.load(self.params.model) if self.params.variant == "asm" else None
+        self._detector = FaceDetector()
         self._count = 0
         self._offset: np.ndarray | float = 0.0
+        self._previous: np.ndarray | None = None
 
     def cache_token(self) -> str:
         """The model file (the code is in the cache key already)."""
@@ -79,6 +97,17 @@ class LandmarkAnchor(Node):
 
     def reset(self) -> None:
         self._count = 0
+
+    def _detection_fit(self, frame: Frame, anchor: np.ndarray):
+        """(fit, anchor) of a face detected near ``anchor`` when it disagrees with it, else None."""
+        found = self._detector.frontal_near(frame.gray_u8, anchor)
+        if not found:
+            return None
+        fit = fit_asm(self._model, frame.gray_u8, start_shape(self._model, found[0]))
+        points = self._selection @ fit.points + self._offset
+        radius = float(np.sqrt(((anchor - anchor.mean(axis=0)) ** 2).sum(axis=1).mean()))
+        gap = float(np.median(np.linalg.norm(points - anchor, axis=1)))
+        return (fit, points) if gap > self.params.max_gap * radius else None
 
     def process(self, timestamp: int, frame: Frame, points: np.ndarray | None = None,
                 init: np.ndarray | None = None) -> dict[str, Any] | None:
@@ -88,6 +117,7 @@ class LandmarkAnchor(Node):
         if init is not None:
             self._count = 0
             self._offset = 0.0
+            self._previous = np.asarray(init, np.float64)
             if self.params.debias:
                 fit = fit_tracked(self._model, frame.gray_u8, init, self._selection)
                 self._offset = np.asarray(init, np.float64) - self._selection @ fit.points
@@ -96,7 +126,13 @@ class LandmarkAnchor(Node):
         self._count += 1
         if points is None or self._count % self.params.every:
             return None
-        fit = fit_tracked(self._model, frame.gray_u8, points, self._selection)
-        anchor = self._selection @ fit.points
-        return {"anchor": (anchor + self._offset).astype(np.float32), "score": float(fit.score),
+        pose_on = points if self.params.start == "tracked" or self._previous is None else self._previous
+        fit = fit_tracked(self._model, frame.gray_u8, pose_on, self._selection)
+        anchor = self._selection @ fit.points + self._offset
+        if self.params.check_every and self._count % self.params.check_every == 0:
+            checked = self._detection_fit(frame, anchor)
+            if checked is not None:
+                fit, anchor = checked
+        self._previous = anchor
+        return {"anchor": anchor.astype(np.float32), "score": float(fit.score),
                 "ms": 1000 * (time.perf_counter() - t0)}

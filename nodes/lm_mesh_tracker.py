@@ -61,7 +61,16 @@ from nodeflow.ports import Input, Output, Value
 from nodes.capture.lm import LMParams, track_frame
 from nodes.capture.mesh_model import MeshModel
 from nodes.capture.photometric import Reference, make_reference
-from nodes.types import FRAME, MESH, POINTS, VERTICES, Frame, Mesh
+from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
+
+
+def vertex_visibility(mesh: Mesh, triangle_visibility: np.ndarray | None) -> np.ndarray:
+    """(V,) float32: the mean visibility of each vertex's triangles (1 everywhere without them)."""
+    if triangle_visibility is None:
+        return np.ones(mesh.n_vertices, np.float32)
+    corners = mesh.triangles.ravel()
+    total = np.bincount(corners, weights=np.repeat(triangle_visibility, 3), minlength=mesh.n_vertices)
+    return (total / np.maximum(np.bincount(corners, minlength=mesh.n_vertices), 1)).astype(np.float32)
 
 
 class LMMeshTracker(Node):
@@ -78,6 +87,8 @@ class LMMeshTracker(Node):
                    "(LandmarkAnchor): pulls the feature vertices (anchor_weight)")
     vertices = Output(VERTICES, description="tracked vertices, px")
     residual = Output(Value(float), description="final cost per reference pixel, gray levels²")
+    visibility = Output(CONFIDENCE, description="per vertex, 0..1: how well its triangles match the "
+                        "reference (low: covered or changed; its position follows the smoothness)")
 
     def open(self) -> None:
         self.reset()
@@ -97,7 +108,8 @@ class LMMeshTracker(Node):
             self._model = MeshModel(mesh)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step, p.min_gradient)
             self._before_prev = None
-            return {"vertices": mesh.vertices.copy(), "residual": 0.0}
+            return {"vertices": mesh.vertices.copy(), "residual": 0.0,
+                    "visibility": np.ones(mesh.n_vertices, np.float32)}
         x_prev = np.asarray(prev_vertices, np.float64)
         if p.initial_guess == "laplacian" and guess is not None:
             starts = [np.asarray(guess, np.float64), x_prev]
@@ -112,7 +124,8 @@ class LMMeshTracker(Node):
             refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step, p.min_gradient))
         if anchor is not None and len(anchor) != len(mesh.feature_index):
             anchor = None
-        x, cost = track_frame(self._model, refs, frame, starts, x_prev, p, anchor)
+        x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor)
         self._before_prev = x_prev
         pixels = sum(len(r.intensity) for r in refs)
-        return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1)}
+        return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1),
+                "visibility": vertex_visibility(mesh, seen)}

@@ -175,6 +175,33 @@ class FaceDetector:
                 break
         return found
 
+    def frontal_near(self, gray: np.ndarray, points: np.ndarray, margin: float = 0.6) -> list[Detection]:
+        """Upright frontal faces in the region around ``points`` (N, 2) px, largest first.
+
+        The region is the points' bounding box grown by ``margin`` of its size
+        on every side; faces smaller than half the box are not looked for, so
+        this costs a fraction of a full-frame :meth:`candidates`.
+        """
+        h, w = gray.shape
+        lo, hi = np.min(points, axis=0), np.max(points, axis=0)
+        size = float(max(hi - lo))
+        x0, y0 = np.maximum(np.floor(lo - margin * size), 0).astype(int)
+        x1, y1 = np.minimum(np.ceil(hi + margin * size), [w, h]).astype(int)
+        crop = np.ascontiguousarray(gray[y0:y1, x0:x1])
+        if crop.size == 0:
+            return []
+        s = min(1.0, 56.0 / max(size, 1.0))
+        small = crop if s == 1 else cv2.resize(crop, (max(round(crop.shape[1] * s), 1),
+                                                      max(round(crop.shape[0] * s), 1)),
+                                               interpolation=cv2.INTER_AREA)
+        side, top = max(int(0.6 * size * s), 24), max(int(1.8 * size * s), 25)
+        boxes = np.asarray(self.cascades["frontal"].detectMultiScale(
+            small, 1.2, self.min_neighbors, minSize=(side, side),
+            maxSize=(top, top))).reshape(-1, 4)
+        found = [Detection("frontal", (x / s + x0, y / s + y0, bw / s, bh / s), 0.0, False, (w, h))
+                 for x, y, bw, bh in boxes]
+        return sorted(found, key=lambda d: -d.width)
+
     def detect(self, gray: np.ndarray) -> Detection | None:
         """The first :meth:`candidates` box (the upright frontal face, else the first fallback's), or None."""
         found = self.candidates(gray)

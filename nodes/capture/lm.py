@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodes.capture.folds import folded, limit_step
 from nodes.capture.mesh_model import MeshModel
-from nodes.capture.photometric import Reference, data_cost, data_terms
+from nodes.capture.photometric import Reference, data_cost, data_terms, residual_scale
 from nodes.types import Frame
 
 
@@ -47,6 +47,9 @@ class LMParams(BaseModel):
                                 "slack, share of the anchor points' RMS radius")
     min_area_ratio: float = Field(0.02, ge=0, lt=1, description="no triangle may shrink below this share "
                                   "of its reference area or invert (orientation-preserving steps)")
+    occlusion: float = Field(2.0, ge=0, description="per-triangle Cauchy width, in robust std of the "
+                             "residual: triangles that do not match (a hand, hair) weigh little and their "
+                             "vertices follow the smoothness (per_pixel data term; 0: least squares)")
     robust: float = Field(0.0, ge=0, description="Huber threshold in robust std of the residual "
                           "(pixels that do not match — teeth, silhouette — weigh less); 0: least squares")
 
@@ -80,10 +83,11 @@ def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: floa
 
 def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: list[np.ndarray],
                 x_prev: np.ndarray, params: LMParams,
-                anchor: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+                anchor: np.ndarray | None = None) -> tuple[np.ndarray, float, np.ndarray | None]:
     """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``, folding no triangle.
 
-    Returns (positions, final cost). Starting from the candidate of lowest
+    Returns (positions, final cost, per-triangle visibility (F,) in [0, 1]
+    or None without occlusion handling). Starting from the candidate of lowest
     photometric cost (a residual evaluation each, no derivatives) keeps a bad
     initial guess — a feature point that jumped — from leading LM into a
     wrong local minimum. ``anchor`` (H, 2), an independent landmark estimate
@@ -96,9 +100,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     x_prev = np.asarray(x_prev, np.float64)
     u = model.bandwidth
 
-    def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        cost, grad, blocks = data_terms(model, refs, frame, pos, params.data_term, params.photometric,
-                                        params.robust)
+    def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+        cost, grad, blocks, seen = data_terms(model, refs, frame, pos, params.data_term, params.photometric,
+                                              params.robust, occlusion)
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
             trace = model.harmonic_trace if params.smoothness == "harmonic" else model.smooth_trace
@@ -113,7 +117,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             cost, grad = cost + anchor_scale * ac, grad + anchor_scale * ag
             bands = bands.copy()
             bands[u, model.rank] += anchor_scale * adiag
-        return cost, grad, bands
+        return cost, grad, bands, seen
 
     anchor_scale, width, slack = 0.0, 1.0, 0.0
     if anchor is not None and params.anchor_weight > 0:
@@ -130,7 +134,10 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     if folded(x, triangles, areas, ratio).any() and not folded(x_prev, triangles, areas, ratio).any():
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
     x = x.copy()
-    cost, grad, bands = evaluate(x)
+    occlusion = None
+    if params.occlusion > 0 and params.data_term == "per_pixel":
+        occlusion = (params.occlusion, residual_scale(refs, frame, x, params.photometric))
+    cost, grad, bands, seen = evaluate(x)
     mu = 1e-3
     for _ in range(params.iterations):
         diag = bands[u]
@@ -139,12 +146,12 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         damped[u] = diag + mu * np.maximum(diag, floor) + floor
         step = limit_step(x, model.solve(damped, -grad).reshape(-1, 2), triangles, areas, ratio)
         candidate = x + step
-        new_cost, new_grad, new_bands = evaluate(candidate)
+        new_cost, new_grad, new_bands, new_seen = evaluate(candidate)
         if new_cost < cost:
-            x, cost, grad, bands = candidate, new_cost, new_grad, new_bands
+            x, cost, grad, bands, seen = candidate, new_cost, new_grad, new_bands, new_seen
             mu = max(mu * 0.3, 1e-7)
             if np.abs(step).max() < params.tolerance:
                 break
         else:
             mu *= 6.0
-    return x, cost
+    return x, cost, seen

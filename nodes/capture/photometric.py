@@ -124,16 +124,46 @@ def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, pho
     return cost
 
 
+def residual_scale(refs: list[Reference], frame: Frame, x: np.ndarray, photometric: bool) -> float:
+    """Robust standard deviation (1.4826 · median |r|) of the per-pixel residual at (V, 2) positions."""
+    stack = frame_stack(frame)
+    r = np.concatenate([_photometric_residual(ref, sample_bilinear(stack, ref.table.warp(x))[:, :1]
+                                              .astype(np.float64), photometric)[0] for ref in refs])
+    return 1.4826 * float(np.median(np.abs(r))) + 1e-6
+
+
 def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
-               kind: str, photometric: bool, robust: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
-    """Cost, gradient (n,) and per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions."""
+               kind: str, photometric: bool, robust: float = 0.0,
+               occlusion: tuple[float, float] | None = None
+               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+    """Cost, gradient (n,), per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions.
+
+    ``occlusion`` = (c, σ) makes the per-pixel term robust per triangle: a
+    triangle whose pixels' RMS residual is ``z`` robust standard deviations
+    σ costs ``n σ² c² log(1 + z²/c²)`` (a Cauchy loss of width ``c`` on the
+    triangle, ``n`` its pixels) instead of ``n σ² z²``, so a triangle that does
+    not match at all — a hand over it, hair — weighs little, while a merely
+    misaligned one keeps pulling towards alignment. Its Gauss–Newton weight
+    ``1 / (1 + z²/c²)`` is returned per triangle (F,) (the last reference's;
+    None without ``occlusion``): the triangle's visibility.
+    """
     stack = frame_stack(frame)
     f = len(model.mesh.triangles)
     cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
+    visibility = None
     for ref in refs:
         s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
         r, gain = _photometric_residual(ref, s, photometric)
         g = gain * s[:, 1:]
+        robust_cost = None
+        if occlusion is not None and kind == "per_pixel":
+            c, sigma = occlusion
+            n_t = np.maximum(ref.table.counts, 1)
+            z2 = np.bincount(ref.table.triangle, weights=r * r, minlength=f) / (n_t * sigma**2)
+            visibility = 1.0 / (1.0 + z2 / c**2)
+            robust_cost = float((n_t * sigma**2 * c**2 * np.log1p(z2 / c**2)).sum())
+            w = np.sqrt(visibility)[ref.table.triangle]
+            g, r = g * w[:, None], r * w
         if kind == "triangle_sum":
             ut = _per_vertex(ref.bary_matrix @ g, f) * ref.triangle_scale
             rt = (ref.sum_matrix @ r) * ref.triangle_scale
@@ -152,6 +182,6 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
                 n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
                 blocks -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
                 gt += u_sum * ((ref.sum_matrix @ r) / n_t)[:, None]
-        cost += _residual_cost(ref, r, kind)
+        cost += _residual_cost(ref, r, kind) if robust_cost is None else robust_cost
         grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
-    return cost, grad, blocks
+    return cost, grad, blocks, visibility
