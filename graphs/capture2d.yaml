@@ -27,6 +27,7 @@ nodes:
   out:
     type: CaptureWriter
     inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
-             confidence: capture.confidence, visibility: capture.visibility, anchor: capture.landmark_fit}
+             confidence: capture.confidence, visibility: capture.visibility, anchor: capture.landmark_fit,
+             reason: capture.lost_reason}
 outputs:
   vertices: capture.vertices

@@ -36,7 +36,8 @@ nodes:
       init: inputs.init
   guess:
     type: LaplacianInit
-    inputs: {mesh: mesh.mesh@latest, points: pf.points, base: lm.vertices@prev}
+    inputs: {mesh: mesh.mesh@latest, points: pf.points, base: lm.vertices@prev,
+             visibility: lm.visibility@prev}
   lm:
     type: LMMeshTracker
     inputs:
@@ -46,18 +47,21 @@ nodes:
       prev_frame: inputs.frame@prev
       prev_vertices: lm.vertices@prev
       anchor: anchor.anchor
+      prev_visibility: lm.visibility@prev
   features:
     type: FeatureVertices
     inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices}
   monitor:
     type: TrackingMonitor
     inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices, residual: lm.residual,
-             confidence: lk.confidence, anchor: anchor.anchor, anchor_score: anchor.score}
+             confidence: lk.confidence, anchor: anchor.anchor, anchor_score: anchor.score,
+             visibility: lm.visibility}
 outputs:
   mesh: mesh.mesh
   vertices: monitor.valid_vertices
   valid: monitor.valid
   lost: monitor.lost
+  lost_reason: monitor.reason
   raw_vertices: lm.vertices
   guess: guess.vertices
   feature_points: features.points

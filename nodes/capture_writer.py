@@ -9,7 +9,9 @@ connected, ``vertex_error (T, V)`` (px, against ground truth) and
 (0..1, the mesh tracker's: low where the face is covered or does not match
 its reference; drawn orange in the overlay) and ``landmark_fit (T, H, 2)``
 (px, the per-frame landmark estimate, on every frame it was made — also
-invalid ones); for a stereo capture
+invalid ones), ``lost_reason (T,)`` (the tracking monitor's reason on the frame
+the face was declared lost, '' elsewhere; present when the face was lost);
+for a stereo capture
 ``vertices3d (T, V, 3) float32`` (mm, left camera frame) and
 ``reprojection_error (T, V)`` (px), and a PLY of the 3D mesh per frame
 (``capture3d/frame_00000.ply``). The CSV has one row
@@ -40,7 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
-from nodeflow.ports import Input
+from nodeflow.ports import Input, Value
 from nodes.io.overlay import draw_mesh
 from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.io.video import FrameWriter
@@ -76,6 +78,7 @@ class CaptureWriter(Node):
     reprojection_error = Input(CONFIDENCE, optional=True, description="per-vertex reprojection error, px")
     visibility = Input(CONFIDENCE, optional=True, description="per-vertex visibility, 0..1")
     anchor = Input(POINTS, optional=True, description="the per-frame landmark estimate, px")
+    reason = Input(Value(str), optional=True, description="why the frame is invalid (TrackingMonitor)")
 
     def open(self) -> None:
         folder = spill_folder(self.run.out_dir)
@@ -84,6 +87,7 @@ class CaptureWriter(Node):
         self._source = FrameWriter(self.run, self.params.source_video)
         self._overlay = FrameWriter(self.run, self.params.video)
         self._log = FrameLog()
+        self._reasons: list[str] = []
         self._mesh: Mesh | None = None
         self._csv_file = None
         self._csv = None
@@ -97,7 +101,7 @@ class CaptureWriter(Node):
                 vertices: np.ndarray | None = None, vertex_error: np.ndarray | None = None,
                 confidence: np.ndarray | None = None, vertices3d: np.ndarray | None = None,
                 reprojection_error: np.ndarray | None = None, visibility: np.ndarray | None = None,
-                anchor: np.ndarray | None = None) -> None:
+                anchor: np.ndarray | None = None, reason: str | None = None) -> None:
         self._source.write(frame.bgr, frame.index, frame.fps)
         if mesh is not None and self._mesh is None:
             for _ in range(len(self._log)):
@@ -117,6 +121,7 @@ class CaptureWriter(Node):
         for name, row in rows.items():
             self._optional[name].append(row if valid else None)
         self._optional["landmark_fit"].append(anchor)
+        self._reasons.append(reason or "")
         if stereo and self.params.mesh3d:
             path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
             write_ply(path, vertices3d, self._mesh.triangles, None)
@@ -145,6 +150,8 @@ class CaptureWriter(Node):
                 self._csv_file.close()
             if len(self._log):
                 arrays: dict[str, Any] = self._log.arrays(timestamps=True)
+                if any(self._reasons):
+                    arrays["lost_reason"] = np.asarray(self._reasons, dtype=str)
                 valid = arrays["valid"]
                 spilled = {}
                 if self._mesh is not None:

@@ -22,11 +22,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
 from nodes.capture.harmonic import HarmonicSolver
-from nodes.types import MESH, POINTS, VERTICES, Mesh
+from nodes.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 
 
 class LaplacianInit(Node):
@@ -35,12 +36,24 @@ class LaplacianInit(Node):
     First frame / new mesh: the mesh's own vertices are the base. Otherwise the
     base is the previous frame's refined mesh (``base``, a back edge); the
     feature vertices move to ``points`` and the rest follow harmonically.
+    With ``visibility`` (the mesh tracker's, a back edge), feature points it
+    found covered are not pinned (LK follows whatever covers them) and
+    follow the visible ones instead; the factorisation is redone when that
+    set changes.
     """
 
     mesh = Input(MESH, description="the mesh (hold it with @latest)")
     points = Input(POINTS, description="tracked feature points this frame, px")
     base = Input(VERTICES, optional=True, description="previous frame's vertices (back edge)")
+    visibility = Input(CONFIDENCE, optional=True, description="previous frame's per-vertex visibility "
+                       "(back edge): covered feature points follow the visible ones")
     vertices = Output(VERTICES, description="initial guess of every vertex, px")
+
+    class Params(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        min_visibility: float = Field(0.5, ge=0, le=1, description="feature points less visible than "
+                                      "this are not pinned to their tracked position")
+        min_pinned: int = Field(8, ge=3, description="always pin at least this many feature points")
 
     def open(self) -> None:
         self._solver: HarmonicSolver | None = None
@@ -49,9 +62,15 @@ class LaplacianInit(Node):
         self._solver = None
 
     def process(self, timestamp: int, mesh: Mesh, points: np.ndarray,
-                base: np.ndarray | None = None) -> dict[str, Any]:
-        if self._solver is None or self._solver.mesh is not mesh:
-            self._solver = HarmonicSolver(mesh)
+                base: np.ndarray | None = None, visibility: np.ndarray | None = None) -> dict[str, Any]:
+        hidden = np.zeros(len(mesh.feature_index), bool)
+        if visibility is not None and len(visibility) == mesh.n_vertices:
+            hidden = np.asarray(visibility)[mesh.feature_index] < self.params.min_visibility
+            if (~hidden).sum() < self.params.min_pinned:
+                hidden[:] = False
+        if self._solver is None or self._solver.mesh is not mesh or \
+                not np.array_equal(self._solver.hidden, hidden):
+            self._solver = HarmonicSolver(mesh, hidden)
         if base is None or len(base) != mesh.n_vertices:
             base = mesh.vertices
         base = np.asarray(base, np.float64)

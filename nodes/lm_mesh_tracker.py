@@ -58,6 +58,7 @@ import numpy as np
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
+from nodes.capture.keyframes import KeyframeSet
 from nodes.capture.lm import LMParams, track_frame
 from nodes.capture.mesh_model import MeshModel
 from nodes.capture.photometric import Reference, make_reference
@@ -73,6 +74,10 @@ def vertex_visibility(mesh: Mesh, triangle_visibility: np.ndarray | None) -> np.
     return (total / np.maximum(np.bincount(corners, minlength=mesh.n_vertices), 1)).astype(np.float32)
 
 
+def _rms_radius(points: np.ndarray) -> float:
+    return float(np.sqrt(((points - points.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+
 class LMMeshTracker(Node):
     """Photometric mesh tracking by Levenberg–Marquardt from the Laplacian guess (eqs. 1–5)."""
 
@@ -85,6 +90,8 @@ class LMMeshTracker(Node):
     prev_vertices = Input(VERTICES, optional=True, description="previous result (back edge)")
     anchor = Input(POINTS, optional=True, description="an independent landmark estimate this frame, px "
                    "(LandmarkAnchor): pulls the feature vertices (anchor_weight)")
+    prev_visibility = Input(CONFIDENCE, optional=True, description="previous frame's visibility (back "
+                            "edge): covered feature vertices are not pulled by the anchor")
     vertices = Output(VERTICES, description="tracked vertices, px")
     residual = Output(Value(float), description="final cost per reference pixel, gray levels²")
     visibility = Output(CONFIDENCE, description="per vertex, 0..1: how well its triangles match the "
@@ -96,17 +103,28 @@ class LMMeshTracker(Node):
     def reset(self) -> None:
         self._model: MeshModel | None = None
         self._first: Reference | None = None
+        self._keyframes: KeyframeSet | None = None
         self._before_prev: np.ndarray | None = None
+
+    def _trustworthy(self, x: np.ndarray, anchor: np.ndarray, seen: np.ndarray | None) -> bool:
+        """Whether the mesh may become a keyframe: on the landmark estimate and uncovered."""
+        features = x[self._model.mesh.feature_index]
+        gap = float(np.median(np.linalg.norm(features - anchor, axis=1)))
+        visible = seen is None or float(np.mean(seen >= 0.5)) > 0.75
+        return visible and gap < self.params.keyframe_agreement * _rms_radius(np.asarray(anchor, np.float64))
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh, guess: np.ndarray | None = None,
                 prev_frame: Frame | None = None,
                 prev_vertices: np.ndarray | None = None,
-                anchor: np.ndarray | None = None) -> dict[str, Any]:
+                anchor: np.ndarray | None = None,
+                prev_visibility: np.ndarray | None = None) -> dict[str, Any]:
         p = self.params
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
                 or len(prev_vertices) != mesh.n_vertices:
             self._model = MeshModel(mesh)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step, p.min_gradient)
+            self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
+            self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
             self._before_prev = None
             return {"vertices": mesh.vertices.copy(), "residual": 0.0,
                     "visibility": np.ones(mesh.n_vertices, np.float32)}
@@ -122,10 +140,19 @@ class LMMeshTracker(Node):
             refs.append(self._first)
         if p.reference in ("previous", "both") and prev_frame is not None:
             refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step, p.min_gradient))
+        if p.reference == "keyframes":
+            refs.append(self._keyframes.closest(starts[0][mesh.feature_index]))
         if anchor is not None and len(anchor) != len(mesh.feature_index):
             anchor = None
-        x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor)
+        weights = prior = None
+        if prev_visibility is not None and len(prev_visibility) == mesh.n_vertices:
+            seen_before = np.asarray(prev_visibility, np.float64)
+            weights, prior = seen_before[mesh.feature_index], seen_before[mesh.triangles].mean(axis=1)
+        x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights, prior)
         self._before_prev = x_prev
+        if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):
+            self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,
+                                                         p.min_gradient), x[mesh.feature_index])
         pixels = sum(len(r.intensity) for r in refs)
         return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1),
                 "visibility": vertex_visibility(mesh, seen)}

@@ -36,6 +36,7 @@ from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
 from nodes.face_images import load_face, place_face
 from nodes.face_motion import FaceMotion
+from nodes.occluder import HandOccluder
 from nodes.types import FRAME, Frame
 
 GRID_STEP = 4
@@ -93,17 +94,21 @@ class SyntheticFace(Source):
         seed: int = Field(0, description="noise seed")
         cut_at: int | None = Field(None, ge=1, description="from this frame on, a scene without a face "
                                    "(scikit-image's coffee photo): tests loss detection")
+        occluder: bool = Field(False, description="a textured hand crosses the mouth and a cheek (25-80 % "
+                               "of the clip); ``covered`` gives its pixels")
 
     frame = Output(FRAME, "the rendered frame")
     truth = Output(Value(FaceTruth), "maps frame-0 points to this frame")
     landmarks = Output(Array((68, 2), "float32"), "true iBUG landmarks in this frame, px")
     first_landmarks = Output(Array((68, 2), "float32"), "true landmarks, first frame only")
+    covered = Output(Array(("H", "W"), "bool"), "pixels the occluder covers (with occluder only)")
 
     def open(self) -> None:
         p = self.params
         bgr, lm = load_face(p.image, p.landmarks)
         self.canvas, self.landmarks0 = place_face(bgr, lm, p.width, p.height, p.face_height)
         self.motion = FaceMotion(self.landmarks0, p.frames, p.expression, p.head, p.fast_mouth)
+        self.occluder = HandOccluder(self.landmarks0, p.frames, p.seed) if p.occluder else None
         ys = np.arange(GRID_STEP / 2 - 0.5, p.height, GRID_STEP)
         xs = np.arange(GRID_STEP / 2 - 0.5, p.width, GRID_STEP)
         gx, gy = np.meshgrid(xs, ys)
@@ -146,6 +151,8 @@ class SyntheticFace(Source):
         n = max(p.frames - 1, 1)
         gain = 1.0 + p.brightness * np.sin(2 * np.pi * 0.8 * t / n)
         offset = 4.0 * p.brightness / 0.06 * np.sin(2 * np.pi * 1.3 * t / n) if p.brightness else 0.0
+        if self.occluder is not None:
+            img = self.occluder.draw(img.astype(np.float32), t)
         img = img * gain + offset
         if p.noise > 0:
             img += p.noise * rng.standard_normal(img.shape, dtype=np.float32)
@@ -170,5 +177,7 @@ class SyntheticFace(Source):
             out = {"frame": frame, "truth": FaceTruth(self.motion, t), "landmarks": landmarks}
             if t == 0:
                 out["first_landmarks"] = landmarks
+            if self.occluder is not None:
+                out["covered"] = self.occluder.mask(t, (p.height, p.width))
             yield round(t / p.fps * 1e6), out
 

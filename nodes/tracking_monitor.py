@@ -6,10 +6,14 @@ declares the face lost:
 * the median forward–backward confidence of the LK feature points falls
   below ``min_confidence`` (after a cut LK cannot track back to where it
   started);
-* the mesh tracker's photometric residual (per reference pixel, after the
-  gain/bias fit) jumps above ``ratio`` times its median over the last
-  ``window`` valid frames (and the absolute ``floor``): expressions raise it
-  gradually, a cut at once;
+* with the mesh tracker's per-vertex ``visibility``: fewer than
+  ``min_visible`` of the vertices are visible (their triangles match the
+  reference) — a cut, or a face covered for the most part; a hand over the
+  mouth leaves the face valid, its covered vertices marked by their
+  visibility. Without it, the photometric residual (per reference pixel,
+  after the gain/bias fit) jumping above ``ratio`` times its median over the
+  last ``window`` valid frames (and the absolute ``floor``): expressions
+  raise it gradually, a cut at once;
 * a triangle of the mesh is folded (inverted against its reference
   orientation): the mesh is no longer a map of the face;
 * the tracked feature points and the per-frame landmark estimate
@@ -61,6 +65,8 @@ class TrackingMonitor(Node):
         max_anchor_score: float = Field(1.2, gt=0, description="lost when the landmark fit's score is "
                                         "higher (no face under the mesh)")
         folds: bool = Field(True, description="lost when a triangle is folded (inverted)")
+        min_visible: float = Field(0.4, ge=0, le=1, description="lost when fewer of the vertices are "
+                                   "visible (visibility ≥ 0.5)")
 
     mesh = Input(MESH, description="the mesh (hold it with @latest)")
     vertices = Input(VERTICES, description="tracked vertices, px")
@@ -68,6 +74,7 @@ class TrackingMonitor(Node):
     confidence = Input(CONFIDENCE, optional=True, description="LK confidence per feature point")
     anchor = Input(POINTS, optional=True, description="the per-frame landmark estimate, px (LandmarkAnchor)")
     anchor_score = Input(Value(float), optional=True, description="its fit score (LandmarkAnchor.score)")
+    visibility = Input(CONFIDENCE, optional=True, description="per-vertex visibility, 0..1 (LMMeshTracker)")
     valid_vertices = Output(VERTICES, description="the vertices, on valid frames only")
     valid = Output(Value(bool), description="whether this frame's mesh is trusted")
     lost = Output(Value(bool), description="true from the frame the face is lost until a new mesh")
@@ -83,14 +90,15 @@ class TrackingMonitor(Node):
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray, residual: float,
                 confidence: np.ndarray | None = None, anchor: np.ndarray | None = None,
-                anchor_score: float | None = None) -> dict[str, Any]:
+                anchor_score: float | None = None, visibility: np.ndarray | None = None) -> dict[str, Any]:
         p = self.params
         if mesh is not self._mesh:
             self._mesh, self._history, self._lost = mesh, [], False
             self._areas = signed_areas(mesh.vertices, mesh.triangles)
         reason = ""
         if not self._lost:
-            reason = self._failed_check(mesh, vertices, residual, confidence, anchor, anchor_score)
+            reason = self._failed_check(mesh, vertices, residual, confidence, anchor, anchor_score,
+                                        visibility)
             if reason:
                 self._lost = True
             elif residual > 0:
@@ -102,14 +110,18 @@ class TrackingMonitor(Node):
 
     def _failed_check(self, mesh: Mesh, vertices: np.ndarray, residual: float,
                       confidence: np.ndarray | None, anchor: np.ndarray | None,
-                      anchor_score: float | None) -> str:
+                      anchor_score: float | None, visibility: np.ndarray | None) -> str:
         """The name of the first check this frame fails, or ''."""
         p = self.params
         if not np.isfinite(vertices).all():
             return "vertices not finite"
-        baseline = float(np.median(self._history)) if self._history else None
-        if baseline is not None and residual > max(p.ratio * baseline, p.floor):
-            return "photometric residual jumped"
+        if visibility is not None:
+            if float(np.mean(np.asarray(visibility) >= 0.5)) < p.min_visible:
+                return "most of the mesh does not match the face"
+        else:
+            baseline = float(np.median(self._history)) if self._history else None
+            if baseline is not None and residual > max(p.ratio * baseline, p.floor):
+                return "photometric residual jumped"
         if confidence is not None and float(np.median(confidence)) < p.min_confidence:
             return "feature points lost by LK"
         if p.folds and folded(vertices, mesh.triangles, self._areas).any():

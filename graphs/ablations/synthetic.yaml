@@ -9,10 +9,12 @@ inputs:
   image: {default: astronaut, description: face photo}
   fast_mouth: {default: false, description: add a fast mouth open/close}
   seed: {default: 0, description: noise seed}
+  occluder: {default: false, description: a textured hand crosses the mouth and a cheek}
 nodes:
   src:
     type: SyntheticFace
-    params: {frames: "${frames}", image: "${image}", fast_mouth: "${fast_mouth}", seed: "${seed}"}
+    params: {frames: "${frames}", image: "${image}", fast_mouth: "${fast_mouth}", seed: "${seed}",
+             occluder: "${occluder}"}
   init:
     type: MarkupSelect
     inputs: {landmarks: src.first_landmarks}

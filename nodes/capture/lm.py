@@ -24,8 +24,15 @@ class LMParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     data_term: Literal["triangle_sum", "per_pixel", "normalised"] = Field(
         "per_pixel", description="photometric residual: per triangle sum, per pixel, or zero-mean")
-    reference: Literal["previous", "first", "both"] = Field(
-        "first", description="compare with the previous frame, the mesh's first frame, or both")
+    reference: Literal["previous", "first", "both", "keyframes"] = Field(
+        "first", description="compare with the previous frame, the mesh's first frame, both, or the "
+        "closest of a few keyframes taken where the mesh agreed with the landmark estimate")
+    keyframes: int = Field(6, ge=1, description="most keyframes kept (reference: keyframes)")
+    keyframe_spacing: float = Field(0.04, gt=0, description="a new keyframe differs from all kept ones by "
+                                    "this RMS distance of the normalised feature shapes")
+    keyframe_agreement: float = Field(0.03, gt=0, description="a keyframe is taken only where the feature "
+                                      "vertices are within this share of the RMS radius of the landmark "
+                                      "estimate (median) and the mesh is visible")
     smoothness: Literal["eq4", "vector", "harmonic"] = Field(
         "harmonic", description="eq. 4 as written or umbrella (both on the frame-to-frame motion), or "
         "the cotangent Laplacian of the deformation from the mesh's reference")
@@ -56,7 +63,7 @@ class LMParams(BaseModel):
 
 
 def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: float,
-                width: float) -> tuple[float, np.ndarray, np.ndarray]:
+                width: float, weights: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
     """Cost, gradient (n,) and Gauss–Newton diagonal (n,) of the anchor term at (V, 2) positions.
 
     For each feature vertex ``h`` with anchor point ``a_h`` (H, 2), the
@@ -66,24 +73,27 @@ def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: floa
     does not reach a well-tracked face); beyond it the anchor pulls, and a
     feature vertex the anchor gets badly wrong is barely pulled. The
     Gauss–Newton weight is ``r / (‖x_h − a_h‖ (1 + r²/c²))`` (iteratively
-    reweighted, positive).
+    reweighted, positive). ``weights`` (H,) scale each point's term (e.g. its
+    visibility: a covered point's landmark estimate is a guess).
     """
     h = model.mesh.feature_index
     d = x[h] - anchor
     dist = np.sqrt((d**2).sum(axis=1))
     r = np.maximum(dist - slack, 0.0)
     q = 1.0 + r**2 / width**2
-    w = r / np.maximum(dist, 1e-9) / q
+    k = np.ones(len(h)) if weights is None else np.asarray(weights, np.float64)
+    w = k * r / np.maximum(dist, 1e-9) / q
     grad = np.zeros(model.n)
     diag = np.zeros(model.n)
     grad[2 * h], grad[2 * h + 1] = w * d[:, 0], w * d[:, 1]
     diag[2 * h] = diag[2 * h + 1] = w
-    return float(width**2 * np.log(q).sum()), grad, diag
+    return float(width**2 * (k * np.log(q)).sum()), grad, diag
 
 
 def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: list[np.ndarray],
                 x_prev: np.ndarray, params: LMParams,
-                anchor: np.ndarray | None = None) -> tuple[np.ndarray, float, np.ndarray | None]:
+                anchor: np.ndarray | None = None, anchor_weights: np.ndarray | None = None,
+                prior: np.ndarray | None = None) -> tuple[np.ndarray, float, np.ndarray | None]:
     """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``, folding no triangle.
 
     Returns (positions, final cost, per-triangle visibility (F,) in [0, 1]
@@ -91,7 +101,10 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     photometric cost (a residual evaluation each, no derivatives) keeps a bad
     initial guess — a feature point that jumped — from leading LM into a
     wrong local minimum. ``anchor`` (H, 2), an independent landmark estimate
-    of this frame, adds :func:`anchor_term` on the feature vertices. Every
+    of this frame, adds :func:`anchor_term` on the feature vertices (each
+    scaled by ``anchor_weights`` (H,), when given); ``prior`` (F,), the
+    triangles' visibility on the previous frame, keeps covered pixels out of
+    the gain and bias fit. Every
     step is limited (:func:`~nodes.capture.folds.limit_step`) so that no
     triangle shrinks below ``min_area_ratio`` of its reference area: a start
     that folds is replaced by the step towards it from ``x_prev``, so a
@@ -102,7 +115,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
 
     def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
         cost, grad, blocks, seen = data_terms(model, refs, frame, pos, params.data_term, params.photometric,
-                                              params.robust, occlusion)
+                                              params.robust, occlusion, prior)
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
             trace = model.harmonic_trace if params.smoothness == "harmonic" else model.smooth_trace
@@ -113,7 +126,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if anchor_scale < 0:
             anchor_scale = params.anchor_weight * max(float(bands[u].mean()), 1e-12)
         if anchor_scale:
-            ac, ag, adiag = anchor_term(model, pos, anchor, slack, width)
+            ac, ag, adiag = anchor_term(model, pos, anchor, slack, width, anchor_weights)
             cost, grad = cost + anchor_scale * ac, grad + anchor_scale * ag
             bands = bands.copy()
             bands[u, model.rank] += anchor_scale * adiag
@@ -128,7 +141,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     triangles, areas, ratio = model.mesh.triangles, model.reference_areas, params.min_area_ratio
     candidates = [np.asarray(s, np.float64) for s in starts]
     if len(candidates) > 1:
-        x = min(candidates, key=lambda c: data_cost(refs, frame, c, params.data_term, params.photometric))
+        x = min(candidates, key=lambda c: data_cost(refs, frame, c, params.data_term, params.photometric,
+                                                    prior))
     else:
         x = candidates[0]
     if folded(x, triangles, areas, ratio).any() and not folded(x_prev, triangles, areas, ratio).any():
@@ -136,7 +150,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     x = x.copy()
     occlusion = None
     if params.occlusion > 0 and params.data_term == "per_pixel":
-        occlusion = (params.occlusion, residual_scale(refs, frame, x, params.photometric))
+        occlusion = (params.occlusion, residual_scale(refs, frame, x, params.photometric, prior))
     cost, grad, bands, seen = evaluate(x)
     mu = 1e-3
     for _ in range(params.iterations):

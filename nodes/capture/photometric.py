@@ -92,15 +92,35 @@ def _per_vertex(stacked: np.ndarray, f: int) -> np.ndarray:
     return stacked.reshape(3, f, 2).transpose(1, 0, 2).reshape(f, 6)
 
 
-def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool) -> tuple[np.ndarray, float]:
-    """Residual I_r − (gain·I + bias) per pixel, with the least-squares gain and bias, and the gain."""
+def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
+    """Weighted least-squares gain and bias taking ``value`` closest to ``intensity``."""
+    total = float(weights.sum())
+    if total <= 1e-9:
+        return 1.0, 0.0
+    vm, im = float(weights @ value) / total, float(weights @ intensity) / total
+    var = float(weights @ (value - vm) ** 2) / total
+    gain = float(weights @ ((value - vm) * (intensity - im))) / total / var if var > 1e-9 else 1.0
+    return gain, im - gain * vm
+
+
+def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool,
+                          prior: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Residual I_r − (gain·I + bias) per pixel (N,), and the gain.
+
+    The gain and bias are fitted robustly: weighted by ``prior`` (F,), the
+    triangles' visibility on the previous frame (an occluder there does not
+    take part), then once more with pixels of large residual weighed down
+    (a Cauchy weight at 2.5 robust standard deviations), so a hand over a
+    large part of the face does not bend them.
+    """
     value = s[:, 0]
-    gain, bias = 1.0, 0.0
-    if photometric and len(value) > 2:
-        vm, im = value.mean(), ref.intensity.mean()
-        var = float(((value - vm) ** 2).mean())
-        gain = float(((value - vm) * (ref.intensity - im)).mean()) / var if var > 1e-9 else 1.0
-        bias = im - gain * vm
+    if not photometric or len(value) <= 2:
+        return ref.intensity - value, 1.0
+    weights = np.ones(len(value)) if prior is None else np.asarray(prior, np.float64)[ref.table.triangle]
+    gain, bias = _gain_bias(value, ref.intensity, weights)
+    r = ref.intensity - (gain * value + bias)
+    scale = float(np.percentile(np.abs(r), 25)) / 0.3186 + 1e-6
+    gain, bias = _gain_bias(value, ref.intensity, weights / (1.0 + (r / (2.5 * scale)) ** 2))
     return ref.intensity - (gain * value + bias), gain
 
 
@@ -114,27 +134,34 @@ def _residual_cost(ref: Reference, r: np.ndarray, kind: str) -> float:
     return float(r @ r)
 
 
-def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, photometric: bool) -> float:
+def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, photometric: bool,
+              prior: np.ndarray | None = None) -> float:
     """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
     stack = frame_stack(frame)
     cost = 0.0
     for ref in refs:
         s = sample_bilinear(stack, ref.table.warp(x))[:, :1].astype(np.float64)
-        cost += _residual_cost(ref, _photometric_residual(ref, s, photometric)[0], kind)
+        cost += _residual_cost(ref, _photometric_residual(ref, s, photometric, prior)[0], kind)
     return cost
 
 
-def residual_scale(refs: list[Reference], frame: Frame, x: np.ndarray, photometric: bool) -> float:
-    """Robust standard deviation (1.4826 · median |r|) of the per-pixel residual at (V, 2) positions."""
+def residual_scale(refs: list[Reference], frame: Frame, x: np.ndarray, photometric: bool,
+                   prior: np.ndarray | None = None) -> float:
+    """Robust standard deviation of the per-pixel residual at (V, 2) positions.
+
+    From the lower quartile of |r| (``q25 / 0.3186`` for Gaussian noise), so
+    that an occluder over up to three quarters of the face does not inflate
+    it (the median, 1.4826 · median |r|, breaks down at half).
+    """
     stack = frame_stack(frame)
     r = np.concatenate([_photometric_residual(ref, sample_bilinear(stack, ref.table.warp(x))[:, :1]
-                                              .astype(np.float64), photometric)[0] for ref in refs])
-    return 1.4826 * float(np.median(np.abs(r))) + 1e-6
+                                              .astype(np.float64), photometric, prior)[0] for ref in refs])
+    return float(np.percentile(np.abs(r), 25)) / 0.3186 + 1e-6
 
 
 def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
                kind: str, photometric: bool, robust: float = 0.0,
-               occlusion: tuple[float, float] | None = None
+               occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None
                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
     """Cost, gradient (n,), per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions.
 
@@ -145,7 +172,8 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
     not match at all — a hand over it, hair — weighs little, while a merely
     misaligned one keeps pulling towards alignment. Its Gauss–Newton weight
     ``1 / (1 + z²/c²)`` is returned per triangle (F,) (the last reference's;
-    None without ``occlusion``): the triangle's visibility.
+    None without ``occlusion``): the triangle's visibility. ``prior`` (F,)
+    weighs the gain and bias fit (:func:`_photometric_residual`).
     """
     stack = frame_stack(frame)
     f = len(model.mesh.triangles)
@@ -153,7 +181,7 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
     visibility = None
     for ref in refs:
         s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
-        r, gain = _photometric_residual(ref, s, photometric)
+        r, gain = _photometric_residual(ref, s, photometric, prior)
         g = gain * s[:, 1:]
         robust_cost = None
         if occlusion is not None and kind == "per_pixel":
