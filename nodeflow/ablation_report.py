@@ -106,10 +106,12 @@ def markdown(sweep: Sweep, rows: list[dict[str, Any]], summary: list[dict[str, A
         lines.append(f"| {s['variant']} | " + " | ".join(_fmt(s["values"][k]) for k in labels)
                      + f" | {_fmt(s['ms_per_frame'])} | {s['cached_nodes']} | {s['ok']} / {s['clips']} |")
     failed = [r for r in rows if r["status"] not in ("ok", "done")]
-    if failed or sweep.skipped:
+    absent = sweep.not_applicable()
+    if failed or sweep.skipped or absent:
         lines += ["", "Not in the table:"]
         lines += [f"* {r['variant']} / {r['clip']}: {r['status']} — {r['error']}" for r in failed]
         lines += [f"* clip {name}: skipped — {why}" for name, why in sweep.skipped.items()]
+        lines += [f"* {v} / {c}: not applicable — {why}" for (v, c), why in absent.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -5,11 +5,12 @@ A sweep file (YAML)::
     sweep: capture                      # name
     graph: synthetic.yaml               # base graph, relative to this file
     mode: batch                         # stream or batch (batch reuses cached shared parts)
-    inputs: {frames: 120}               # inputs of every run
+    inputs: {frames: 120}               # inputs of every run (that its graph declares)
     clips:                              # name -> inputs of that clip
       astronaut: {}
       fast mouth: {fast_mouth: true}
       helen photo: {inputs: {image: /data/x.jpg}, needs: /data/x.jpg}   # skipped when missing
+      real clip: {graph: real.yaml, inputs: {video: /data/c.mp4}}     # a clip kind with its own graph
     variants:                           # name -> what changes
       full: {}
       LK + Laplacian: {inputs: {core: core_lk_laplacian.yaml}}
@@ -22,7 +23,10 @@ A sweep file (YAML)::
       histogram: vertex_error_histogram # optional: {edges, counts}, plotted as cumulative curves
 
 ``needs`` is relative to the sweep file; in input values, ``${sweep_dir}``
-is the sweep file's folder.
+is the sweep file's folder. A clip's ``graph`` (relative to the sweep file)
+replaces the base graph for that clip — another kind of clip, such as real
+footage scored against reference landmarks; a variant whose ``inputs`` that
+graph does not declare is not run on it (listed as not applicable).
 """
 
 from __future__ import annotations
@@ -52,6 +56,7 @@ class _Strict(BaseModel):
 class Clip(_Strict):
     inputs: dict[str, Any] = Field(default_factory=dict)
     needs: str | None = None
+    graph: str | None = None
 
 
 class Variant(_Strict):
@@ -89,6 +94,24 @@ class Sweep:
     def graph(self) -> Path:
         return (self.path.parent / self.spec.graph).resolve()
 
+    def clip_graph(self, name: str) -> Path:
+        """The graph a clip runs through: its own ``graph``, else the sweep's."""
+        clip = self.spec.clips[name]
+        own = clip.graph if isinstance(clip, Clip) else None
+        return (self.path.parent / own).resolve() if own else self.graph
+
+    def not_applicable(self) -> dict[tuple[str, str], str]:
+        """(variant, clip) -> why it is not run: the clip's graph lacks an input the variant sets."""
+        out = {}
+        for variant, (v_inputs, _) in self.variants().items():
+            for clip in self.clips():
+                declared = _declared_inputs(self.clip_graph(clip))
+                missing = sorted(set(v_inputs) - declared)
+                if missing:
+                    out[(variant, clip)] = (f"{self.clip_graph(clip).name} has no input "
+                                            f"{', '.join(repr(m) for m in missing)}")
+        return out
+
     def clips(self) -> dict[str, dict[str, Any]]:
         """Clip name -> inputs, for the clips whose data is there."""
         out = {}
@@ -117,16 +140,31 @@ class Sweep:
     def tasks(self, out_root: Path, cache_dir: Path | None) -> list[Task]:
         """One task per (variant, clip), into ``out_root/<variant>/<clip>/``."""
         tasks = []
-        shared, clips = self._expand(self.spec.inputs), self.clips()
+        shared, clips, skip = self._expand(self.spec.inputs), self.clips(), self.not_applicable()
         for vi, (variant, (v_inputs, overrides)) in enumerate(self.variants().items()):
             for ci, (clip, c_inputs) in enumerate(clips.items()):
+                if (variant, clip) in skip:
+                    continue
+                graph = self.clip_graph(clip)
                 out_dir = out_root / f"v{vi:02d}_{_slug(variant)}" / f"c{ci:02d}_{_slug(clip)}"
-                inputs = {**shared, **c_inputs, **self._expand(v_inputs)}
-                tasks.append(Task(str(self.graph), inputs,
+                declared = _declared_inputs(graph)
+                inputs = {**{k: v for k, v in shared.items() if k in declared}, **c_inputs,
+                          **self._expand(v_inputs)}
+                tasks.append(Task(str(graph), inputs,
                                   tuple(overrides), str(out_dir), self.spec.mode,
                                   None if cache_dir is None else str(cache_dir), True,
                                   {"variant": variant, "clip": clip}))
         return tasks
+
+
+def _declared_inputs(graph: Path) -> set[str]:
+    """The names in a graph file's ``inputs:`` section (empty when it cannot be read)."""
+    try:
+        doc = yaml.safe_load(graph.read_text())
+    except (OSError, yaml.YAMLError):
+        return set()
+    inputs = doc.get("inputs") if isinstance(doc, dict) else None
+    return set(inputs) if isinstance(inputs, dict) else set()
 
 
 def _slug(text: str) -> str:
@@ -155,6 +193,8 @@ def load_sweep(path: str | Path) -> Sweep:
         raise SweepInvalid(f"{path}: a sweep needs at least one variant and one clip")
     skipped = {}
     for name, clip in spec.clips.items():
+        if isinstance(clip, Clip) and clip.graph and not (path.parent / clip.graph).is_file():
+            raise SweepInvalid(f"{path}: clip '{name}': graph {path.parent / clip.graph} does not exist")
         if isinstance(clip, Clip) and clip.needs and not (path.parent / clip.needs).exists():
             skipped[name] = f"needs {clip.needs}, which is not there"
     return Sweep(spec, path, skipped)

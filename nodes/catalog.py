@@ -20,6 +20,7 @@ from nodes.metrics import Metrics
 from nodes.metrics3d import Metrics3D
 from nodes.particle_filter import ParticleFilter
 from nodes.rbf_retarget import RBFRetarget
+from nodes.reference_metrics import ReferenceMetrics
 from nodes.render2d import Render2D
 from nodes.render3d import Render3D
 from nodes.retarget_writer import RetargetWriter
@@ -33,6 +34,6 @@ from nodes.triangulate import Triangulate
 __nodeflow_nodes__ = [
     CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker, ParticleFilter,
     LaplacianInit, LMMeshTracker, LandmarkAnchor, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
-    CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
-    Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
+    ReferenceMetrics, CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D,
+    RetargetWriter, Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
 ]

@@ -30,6 +30,16 @@ from nodes.capture.harmonic import HarmonicSolver
 from nodes.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 
 
+def affine_motion(points: np.ndarray, displacement: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """(M, 2) displacement at ``at`` (M, 2) of the least-squares affine motion of (K, 2) ``points``.
+
+    ``displacement`` (K, 2) is the motion of ``points`` (K ≥ 3, not collinear).
+    """
+    design = np.c_[points, np.ones(len(points))]
+    coef, *_ = np.linalg.lstsq(design, displacement, rcond=None)
+    return np.c_[at, np.ones(len(at))] @ coef
+
+
 class LaplacianInit(Node):
     """Initial guess of every vertex from the tracked feature points (harmonic deformation).
 
@@ -37,9 +47,8 @@ class LaplacianInit(Node):
     base is the previous frame's refined mesh (``base``, a back edge); the
     feature vertices move to ``points`` and the rest follow harmonically.
     With ``visibility`` (the mesh tracker's, a back edge), feature points it
-    found covered are not pinned (LK follows whatever covers them) and
-    follow the visible ones instead; the factorisation is redone when that
-    set changes.
+    found covered do not use their tracked position (LK follows whatever
+    covers them): they move with the affine motion of the visible ones.
     """
 
     mesh = Input(MESH, description="the mesh (hold it with @latest)")
@@ -68,11 +77,14 @@ class LaplacianInit(Node):
             hidden = np.asarray(visibility)[mesh.feature_index] < self.params.min_visibility
             if (~hidden).sum() < self.params.min_pinned:
                 hidden[:] = False
-        if self._solver is None or self._solver.mesh is not mesh or \
-                not np.array_equal(self._solver.hidden, hidden):
-            self._solver = HarmonicSolver(mesh, hidden)
+        if self._solver is None or self._solver.mesh is not mesh:
+            self._solver = HarmonicSolver(mesh)
         if base is None or len(base) != mesh.n_vertices:
             base = mesh.vertices
         base = np.asarray(base, np.float64)
-        d = self._solver.displacement(np.asarray(points, np.float64) - base[mesh.feature_index])
+        moved = np.asarray(points, np.float64) - base[mesh.feature_index]
+        if hidden.any():
+            moved[hidden] = affine_motion(base[mesh.feature_index][~hidden], moved[~hidden],
+                                          base[mesh.feature_index][hidden])
+        d = self._solver.displacement(moved)
         return {"vertices": (base + d).astype(np.float32)}

@@ -1,8 +1,11 @@
-# The paper's ablations of the monocular capture, on synthetic clips with exact
-# ground truth (120 frames, 640x480, face 250 px tall, true first-frame points):
+# The ablations of the monocular capture: on synthetic clips with exact ground
+# truth (120 frames, 640x480, face 250 px tall, true first-frame points; one with
+# a hand crossing the face) and on the real clips, scored against the reference
+# trackers' landmarks (graphs/ablations/real.yaml; skipped without the shared data):
 #   nodeflow ablate graphs/ablations/capture_sweep.yaml -o runs/ablate/capture [--executor dask]
 # Batch mode: variants that differ only downstream (λ, data term, ...) reuse the
-# cached clip, feature tracks and Laplacian guess.
+# cached clip, feature tracks and Laplacian guess. Variants that swap the capture
+# core (-i core=...) run on the synthetic clips only.
 sweep: capture
 graph: synthetic.yaml
 mode: batch
@@ -16,11 +19,31 @@ clips:
   faces68 afw/1130084326_1:
     inputs: {image: "${sweep_dir}/../../../shared/data/faces68/train/afw/1130084326_1.jpg"}
     needs: ../../../shared/data/faces68/train/afw/1130084326_1.jpg
+  astronaut, a hand over the face: {occluder: true}
+  "real: single_face":
+    graph: real.yaml
+    inputs: {video: "${sweep_dir}/../../../shared/data/video/single_face.mp4",
+             reference: "${sweep_dir}/../../../shared/data/reference/single_face.npz"}
+    needs: ../../../shared/data/reference/single_face.npz
+  "real: carphone_pristine":
+    graph: real.yaml
+    inputs: {video: "${sweep_dir}/../../../shared/data/video/carphone_pristine.mp4",
+             reference: "${sweep_dir}/../../../shared/data/reference/carphone_pristine.npz"}
+    needs: ../../../shared/data/reference/carphone_pristine.npz
 variants:
   "baseline: LK on every vertex": {inputs: {core: core_lk_vertices.yaml}}
   "LK + Laplacian": {inputs: {core: core_lk_laplacian.yaml}}
   "LK + PF + Laplacian": {inputs: {core: core_lk_pf_laplacian.yaml}}
-  "full: LK + PF + Laplacian + LM (defaults)": {}
+  "full: LK + PF + Laplacian + LM + anchor (defaults)": {}
+  "the paper's configuration (triangle sum, eq. 4, previous frame; no anchor, occlusion handling or fold constraint)":
+    set: [capture/anchor.variant=none, capture/lm.occlusion=0, capture/lm.fold_free=false,
+          capture/mesh.min_triangle_area=0, capture/lm.data_term=triangle_sum, capture/lm.smoothness=eq4,
+          capture/lm.lam=10, capture/lm.reference=previous]
+  "no landmark anchor (pure tracking)": {set: [capture/anchor.variant=none]}
+  "landmark anchor on every 2nd frame": {set: [capture/anchor.every=2]}
+  "no occlusion handling (least squares)": {set: [capture/lm.occlusion=0]}
+  "no fold constraint": {set: [capture/lm.fold_free=false]}
+  "LM reference: keyframes": {set: [capture/lm.reference=keyframes]}
   "LM data: triangle sum (the paper)": {set: [capture/lm.data_term=triangle_sum]}
   "LM data: normalised": {set: [capture/lm.data_term=normalised]}
   "LM smoothness: umbrella on frame motion, λ = 10": {set: [capture/lm.smoothness=vector, capture/lm.lam=10]}
@@ -41,5 +64,9 @@ report:
     feature median px: feature_error_px.median
     last / frame 10: last_vs_frame10
     jitter px: jitter_px
+    real NME mean: nme.mean
+    real NME worst valid frame: nme.max
+    real valid share: valid_share
+    real folded valid frames: folded_valid_frames
   over_time: per_frame_median_px
   histogram: vertex_error_histogram

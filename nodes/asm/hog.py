@@ -27,8 +27,9 @@ def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int,
                   borderMode=cv2.BORDER_REPLICATE).reshape(n, side + 2, side + 2)
     gu = g[:, 1:-1, 2:] - g[:, 1:-1, :-2]
     gv = g[:, 2:, 1:-1] - g[:, :-2, 1:-1]
-    mag = np.sqrt(gu * gu + gv * gv)
-    pos = (np.arctan2(gv, gu) % (2 * np.pi)) * (bins / (2 * np.pi))
+    mag, theta = cv2.cartToPolar(gu.reshape(n, -1), gv.reshape(n, -1))
+    mag = mag.reshape(gu.shape)
+    pos = theta.reshape(gu.shape) * np.float32(bins / (2 * np.pi))
     low = np.floor(pos).astype(np.intp) % bins
     frac = (pos - np.floor(pos)).astype(np.float32)
     row = np.arange(side) // cell

@@ -34,14 +34,22 @@ class Similarity:
 
 def align_similarity(source: np.ndarray, target: np.ndarray, weights: np.ndarray | None = None) -> Similarity:
     """The similarity taking ``source`` (N, 2) closest to ``target`` (N, 2), weighted least squares."""
-    w = np.ones(len(source)) if weights is None else np.asarray(weights, np.float64)
-    w = w / w.sum()
-    cs, ct = w @ source, w @ target
-    zs = (source[:, 0] - cs[0]) + 1j * (source[:, 1] - cs[1])
-    zt = (target[:, 0] - ct[0]) + 1j * (target[:, 1] - ct[1])
-    a = np.sum(w * np.conj(zs) * zt) / max(np.sum(w * np.abs(zs) ** 2), 1e-12)
-    scale, angle = float(abs(a)), float(np.angle(a))
-    rotated = Similarity(scale, angle, np.zeros(2)).apply(cs)
+    if weights is None:
+        cs, ct = source.mean(axis=0), target.mean(axis=0)
+        s, t = source - cs, target - ct
+        dot, cross, norm = float(np.sum(s * t)), float(np.sum(s[:, 0] * t[:, 1] - s[:, 1] * t[:, 0])), \
+            float(np.sum(s * s))
+    else:
+        w = np.asarray(weights, np.float64)
+        w = w / w.sum()
+        cs, ct = w @ source, w @ target
+        s, t = source - cs, target - ct
+        dot = float(w @ (s * t).sum(axis=1))
+        cross, norm = float(w @ (s[:, 0] * t[:, 1] - s[:, 1] * t[:, 0])), float(w @ (s * s).sum(axis=1))
+    norm = max(norm, 1e-12)
+    a_re, a_im = dot / norm, cross / norm
+    scale, angle = float(np.hypot(a_re, a_im)), float(np.arctan2(a_im, a_re))
+    rotated = np.array([a_re * cs[0] - a_im * cs[1], a_im * cs[0] + a_re * cs[1]])
     return Similarity(scale, angle, ct - rotated)
 
 

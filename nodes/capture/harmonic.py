@@ -34,32 +34,22 @@ class HarmonicSolver:
     ----------
     mesh : Mesh
         Its reference vertices define the operator.
-    hidden : ndarray, (H,) bool, optional
-        Feature points whose measurement is not to be trusted (covered by an
-        occluder): they, and the outline vertices between them and their
-        neighbours, are solved for like the other vertices instead of being
-        pinned, so they follow the visible ones harmonically.
     """
 
-    def __init__(self, mesh: Mesh, hidden: np.ndarray | None = None):
+    def __init__(self, mesh: Mesh):
         self.mesh = mesh
         n = mesh.n_vertices
         lap, _ = laplace_beltrami(mesh.vertices, mesh.triangles)
-        hidden = np.zeros(len(mesh.feature_index), bool) if hidden is None else np.asarray(hidden, bool)
-        self.hidden = hidden
         fixed = np.zeros(n, bool)
-        fixed[mesh.feature_index[~hidden]] = True
-        fixed[mesh.seam_index[~hidden[mesh.seam_ends].any(axis=1)]] = True
+        fixed[mesh.feature_index] = True
+        fixed[mesh.seam_index] = True
         self.free = np.flatnonzero(~fixed)
         self.fixed = np.flatnonzero(fixed)
         self._l_ph = lap[self.free][:, self.fixed]
         self._lu = splu((-lap[self.free][:, self.free]).tocsc()) if len(self.free) else None
 
     def displacement(self, feature_displacement: np.ndarray) -> np.ndarray:
-        """(H, 2) feature displacements → (V, 2) harmonic displacement of every vertex.
-
-        The displacements of hidden feature points are not used.
-        """
+        """(H, 2) feature displacements → (V, 2) harmonic displacement of every vertex."""
         mesh = self.mesh
         d = np.zeros((mesh.n_vertices, 2))
         d[mesh.feature_index] = feature_displacement

@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodes.capture.folds import folded, limit_step
 from nodes.capture.mesh_model import MeshModel
-from nodes.capture.photometric import Reference, data_cost, data_terms, residual_scale
+from nodes.capture.photometric import Reference, data_cost, data_terms, frame_stack, residual_scale
 from nodes.types import Frame
 
 
@@ -52,8 +52,10 @@ class LMParams(BaseModel):
                                 "the anchor points' RMS radius")
     anchor_width: float = Field(0.15, gt=0, description="Cauchy width of the anchor term beyond the "
                                 "slack, share of the anchor points' RMS radius")
-    min_area_ratio: float = Field(0.02, ge=0, lt=1, description="no triangle may shrink below this share "
-                                  "of its reference area or invert (orientation-preserving steps)")
+    fold_free: bool = Field(True, description="orientation-preserving steps: no triangle inverts or "
+                            "shrinks below min_area_ratio of its reference area (false: the paper's LM)")
+    min_area_ratio: float = Field(0.02, ge=0, lt=1, description="smallest share of its reference area a "
+                                  "triangle may shrink to (fold_free)")
     occlusion: float = Field(2.0, ge=0, description="per-triangle Cauchy width, in robust std of the "
                              "residual: triangles that do not match (a hand, hair) weigh little and their "
                              "vertices follow the smoothness (per_pixel data term; 0: least squares)")
@@ -90,6 +92,21 @@ def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: floa
     return float(width**2 * (k * np.log(q)).sum()), grad, diag
 
 
+def search_box(positions: list[np.ndarray], shape: tuple[int, int]) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1) px: the bounding box of (V, 2) vertex positions with room for a frame's motion.
+
+    The margin (a fifth of the box's size, at least 16 px) bounds how far LM
+    may move a vertex from its start within a frame and still see the image.
+    """
+    points = np.concatenate(positions)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    margin = max(16.0, 0.2 * float(max(hi - lo)))
+    h, w = shape
+    x0, y0 = np.clip(np.floor(lo - margin), 0, [w - 1, h - 1]).astype(int)
+    x1, y1 = np.clip(np.ceil(hi + margin), 0, [w - 1, h - 1]).astype(int)
+    return int(x0), int(y0), int(x1), int(y1)
+
+
 def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: list[np.ndarray],
                 x_prev: np.ndarray, params: LMParams,
                 anchor: np.ndarray | None = None, anchor_weights: np.ndarray | None = None,
@@ -114,7 +131,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     u = model.bandwidth
 
     def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
-        cost, grad, blocks, seen = data_terms(model, refs, frame, pos, params.data_term, params.photometric,
+        cost, grad, blocks, seen = data_terms(model, refs, stack, pos, params.data_term, params.photometric,
                                               params.robust, occlusion, prior)
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
@@ -140,17 +157,19 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         anchor_scale = -1.0  # set from the data curvature at the start (below), then kept
     triangles, areas, ratio = model.mesh.triangles, model.reference_areas, params.min_area_ratio
     candidates = [np.asarray(s, np.float64) for s in starts]
+    stack = frame_stack(frame, search_box(candidates + [x_prev], frame.shape))
     if len(candidates) > 1:
-        x = min(candidates, key=lambda c: data_cost(refs, frame, c, params.data_term, params.photometric,
+        x = min(candidates, key=lambda c: data_cost(refs, stack, c, params.data_term, params.photometric,
                                                     prior))
     else:
         x = candidates[0]
-    if folded(x, triangles, areas, ratio).any() and not folded(x_prev, triangles, areas, ratio).any():
+    if params.fold_free and folded(x, triangles, areas, ratio).any() \
+            and not folded(x_prev, triangles, areas, ratio).any():
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
     x = x.copy()
     occlusion = None
     if params.occlusion > 0 and params.data_term == "per_pixel":
-        occlusion = (params.occlusion, residual_scale(refs, frame, x, params.photometric, prior))
+        occlusion = (params.occlusion, residual_scale(refs, stack, x, params.photometric, prior))
     cost, grad, bands, seen = evaluate(x)
     mu = 1e-3
     for _ in range(params.iterations):
@@ -158,7 +177,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         floor = 1e-9 * max(float(diag.max()), 1.0)
         damped = bands.copy()
         damped[u] = diag + mu * np.maximum(diag, floor) + floor
-        step = limit_step(x, model.solve(damped, -grad).reshape(-1, 2), triangles, areas, ratio)
+        step = model.solve(damped, -grad).reshape(-1, 2)
+        if params.fold_free:
+            step = limit_step(x, step, triangles, areas, ratio)
         candidate = x + step
         new_cost, new_grad, new_bands, new_seen = evaluate(candidate)
         if new_cost < cost:

@@ -24,12 +24,43 @@ _PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
 _PAIR_INDEX = np.array([[_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
 
 
-def frame_stack(frame: Frame) -> np.ndarray:
-    """(H, W, 3) float32 [I, ∂I/∂x, ∂I/∂y] of a frame, computed once and shared."""
-    def build() -> np.ndarray:
+@dataclass(frozen=True)
+class FrameStack:
+    """[I, ∂I/∂x, ∂I/∂y] of a frame region, for sampling at warped pixel positions.
+
+    Attributes
+    ----------
+    data : ndarray, (h, w, 3) float32
+        Intensity (gray levels) and its Scharr derivatives (gray levels/px).
+    origin : ndarray, (2,) float64
+        Image position (x, y) of ``data[0, 0]``, px.
+    """
+
+    data: np.ndarray
+    origin: np.ndarray
+
+    def sample(self, xy: np.ndarray) -> np.ndarray:
+        """(N, 3) bilinear samples at (N, 2) image positions (clamped to the region)."""
+        return sample_bilinear(self.data, xy - self.origin)
+
+
+def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> FrameStack:
+    """The :class:`FrameStack` of a frame, or of the region ``box`` (x0, y0, x1, y1, px) of it.
+
+    A region is all the mesh tracker samples in a frame (the face and a
+    margin), so the derivatives are computed there only; the region gets a
+    one-pixel apron so its derivatives equal the whole frame's.
+    """
+    h, w = frame.shape
+    if box is None:
         gx, gy = frame.gradients
-        return cv2.merge([frame.gray, gx, gy])
-    return frame.shared("intensity_gradient_stack", build)
+        return FrameStack(cv2.merge([frame.gray, gx, gy]), np.zeros(2))
+    x0, y0 = max(box[0] - 1, 0), max(box[1] - 1, 0)
+    x1, y1 = min(box[2] + 2, w), min(box[3] + 2, h)
+    gray = frame.gray[y0:y1, x0:x1]
+    gx = cv2.Scharr(gray, cv2.CV_32F, 1, 0, scale=1.0 / 32.0)
+    gy = cv2.Scharr(gray, cv2.CV_32F, 0, 1, scale=1.0 / 32.0)
+    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64))
 
 
 @dataclass
@@ -92,6 +123,18 @@ def _per_vertex(stacked: np.ndarray, f: int) -> np.ndarray:
     return stacked.reshape(3, f, 2).transpose(1, 0, 2).reshape(f, 6)
 
 
+def robust_scale(r: np.ndarray) -> float:
+    """Robust standard deviation of residuals (N,) from the lower quartile of |r| (``q25 / 0.3186``).
+
+    Estimated on every third residual (ample for the thousands a mesh has);
+    an occluder over up to three quarters of the face does not inflate it (the
+    median, 1.4826 · median |r|, breaks down at half).
+    """
+    a = np.abs(r[::3]) if len(r) >= 300 else np.abs(r)
+    k = len(a) // 4
+    return float(np.partition(a, k)[k]) / 0.3186 + 1e-6 if len(a) else 1.0
+
+
 def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
     """Weighted least-squares gain and bias taking ``value`` closest to ``intensity``."""
     total = float(weights.sum())
@@ -119,7 +162,7 @@ def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool,
     weights = np.ones(len(value)) if prior is None else np.asarray(prior, np.float64)[ref.table.triangle]
     gain, bias = _gain_bias(value, ref.intensity, weights)
     r = ref.intensity - (gain * value + bias)
-    scale = float(np.percentile(np.abs(r), 25)) / 0.3186 + 1e-6
+    scale = robust_scale(r)
     gain, bias = _gain_bias(value, ref.intensity, weights / (1.0 + (r / (2.5 * scale)) ** 2))
     return ref.intensity - (gain * value + bias), gain
 
@@ -134,32 +177,25 @@ def _residual_cost(ref: Reference, r: np.ndarray, kind: str) -> float:
     return float(r @ r)
 
 
-def data_cost(refs: list[Reference], frame: Frame, x: np.ndarray, kind: str, photometric: bool,
+def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, kind: str, photometric: bool,
               prior: np.ndarray | None = None) -> float:
     """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
-    stack = frame_stack(frame)
     cost = 0.0
     for ref in refs:
-        s = sample_bilinear(stack, ref.table.warp(x))[:, :1].astype(np.float64)
+        s = stack.sample(ref.table.warp(x))[:, :1].astype(np.float64)
         cost += _residual_cost(ref, _photometric_residual(ref, s, photometric, prior)[0], kind)
     return cost
 
 
-def residual_scale(refs: list[Reference], frame: Frame, x: np.ndarray, photometric: bool,
+def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, photometric: bool,
                    prior: np.ndarray | None = None) -> float:
-    """Robust standard deviation of the per-pixel residual at (V, 2) positions.
-
-    From the lower quartile of |r| (``q25 / 0.3186`` for Gaussian noise), so
-    that an occluder over up to three quarters of the face does not inflate
-    it (the median, 1.4826 · median |r|, breaks down at half).
-    """
-    stack = frame_stack(frame)
-    r = np.concatenate([_photometric_residual(ref, sample_bilinear(stack, ref.table.warp(x))[:, :1]
+    """Robust standard deviation (:func:`robust_scale`) of the per-pixel residual at (V, 2) positions."""
+    r = np.concatenate([_photometric_residual(ref, stack.sample(ref.table.warp(x))[:, :1]
                                               .astype(np.float64), photometric, prior)[0] for ref in refs])
-    return float(np.percentile(np.abs(r), 25)) / 0.3186 + 1e-6
+    return robust_scale(r)
 
 
-def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndarray,
+def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np.ndarray,
                kind: str, photometric: bool, robust: float = 0.0,
                occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None
                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
@@ -175,12 +211,11 @@ def data_terms(model: MeshModel, refs: list[Reference], frame: Frame, x: np.ndar
     None without ``occlusion``): the triangle's visibility. ``prior`` (F,)
     weighs the gain and bias fit (:func:`_photometric_residual`).
     """
-    stack = frame_stack(frame)
     f = len(model.mesh.triangles)
     cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
     visibility = None
     for ref in refs:
-        s = sample_bilinear(stack, ref.table.warp(x)).astype(np.float64)
+        s = stack.sample(ref.table.warp(x)).astype(np.float64)
         r, gain = _photometric_residual(ref, s, photometric, prior)
         g = gain * s[:, 1:]
         robust_cost = None

@@ -10,10 +10,14 @@ from tests.nodes.test_graphs import GRAPHS
 def test_every_variant_of_the_capture_sweep_compiles(tmp_path):
     sweep = load_sweep(GRAPHS / "ablations" / "capture_sweep.yaml")
     variants = sweep.variants()
-    assert "full: LK + PF + Laplacian + LM (defaults)" in variants
+    assert "full: LK + PF + Laplacian + LM + anchor (defaults)" in variants
+    assert "no landmark anchor (pure tracking)" in variants and "LM reference: keyframes" in variants
     assert "LM capture/lm.lam=0.1" in variants and "mesh capture/mesh.vertices=600" in variants
     tasks = sweep.tasks(tmp_path, None)
-    assert len(tasks) == len(variants) * len(sweep.clips())
+    absent = sweep.not_applicable()
+    assert len(tasks) == len(variants) * len(sweep.clips()) - len(absent)
+    real = [c for c in sweep.clips() if c.startswith("real:")]
+    assert all(("LK + Laplacian", c) in absent for c in real), "core swaps run on synthetic clips only"
     for task in tasks:
         load_graph(task.graph, task.inputs, list(task.overrides), task.out_dir)
 
