@@ -65,10 +65,8 @@ from nodes.capture.photometric import Reference, make_reference
 from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
 
-def vertex_visibility(mesh: Mesh, triangle_visibility: np.ndarray | None) -> np.ndarray:
-    """(V,) float32: the mean visibility of each vertex's triangles (1 everywhere without them)."""
-    if triangle_visibility is None:
-        return np.ones(mesh.n_vertices, np.float32)
+def vertex_visibility(mesh: Mesh, triangle_visibility: np.ndarray) -> np.ndarray:
+    """(V,) float32: the mean visibility of each vertex's (F,) triangles."""
     corners = mesh.triangles.ravel()
     total = np.bincount(corners, weights=np.repeat(triangle_visibility, 3), minlength=mesh.n_vertices)
     return (total / np.maximum(np.bincount(corners, minlength=mesh.n_vertices), 1)).astype(np.float32)
@@ -95,7 +93,8 @@ class LMMeshTracker(Node):
     vertices = Output(VERTICES, description="tracked vertices, px")
     residual = Output(Value(float), description="final cost per reference pixel, gray levels²")
     visibility = Output(CONFIDENCE, description="per vertex, 0..1: how well its triangles match the "
-                        "reference (low: covered or changed; its position follows the smoothness)")
+                        "reference (low: covered or changed; its position follows the smoothness); "
+                        "only with occlusion handling")
 
     def open(self) -> None:
         self.reset()
@@ -126,8 +125,10 @@ class LMMeshTracker(Node):
             self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
             self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
             self._before_prev = None
-            return {"vertices": mesh.vertices.copy(), "residual": 0.0,
-                    "visibility": np.ones(mesh.n_vertices, np.float32)}
+            out: dict[str, Any] = {"vertices": mesh.vertices.copy(), "residual": 0.0}
+            if p.occlusion > 0:
+                out["visibility"] = np.ones(mesh.n_vertices, np.float32)
+            return out
         x_prev = np.asarray(prev_vertices, np.float64)
         if p.initial_guess == "laplacian" and guess is not None:
             starts = [np.asarray(guess, np.float64), x_prev]
@@ -154,5 +155,7 @@ class LMMeshTracker(Node):
             self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,
                                                          p.min_gradient), x[mesh.feature_index])
         pixels = sum(len(r.intensity) for r in refs)
-        return {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1),
-                "visibility": vertex_visibility(mesh, seen)}
+        out = {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1)}
+        if seen is not None:
+            out["visibility"] = vertex_visibility(mesh, seen)
+        return out
