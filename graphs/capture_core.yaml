@@ -47,6 +47,7 @@ nodes:
       prev_frame: inputs.frame@prev
       prev_vertices: lm.vertices@prev
       anchor: anchor.anchor
+      anchor_confidence: anchor.confidence
       prev_visibility: lm.visibility@prev
   features:
     type: FeatureVertices

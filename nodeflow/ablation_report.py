@@ -77,6 +77,8 @@ def per_variant(sweep: Sweep, rows: list[dict[str, Any]]) -> list[dict[str, Any]
     out = []
     for variant in sweep.variants():
         mine = [r for r in rows if r["variant"] == variant]
+        if not mine:
+            continue
         good = [r for r in mine if r["status"] in ("ok", "done")]
         columns = {label: _median([r["values"].get(label) for r in good])
                    for label in sweep.spec.report.columns}
@@ -96,19 +98,30 @@ def _fmt(v: Any) -> str:
 
 
 def markdown(sweep: Sweep, rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> str:
-    labels = list(sweep.spec.report.columns)
-    head = "| variant | " + " | ".join(labels) + " | ms / frame | nodes from cache | clips ok |"
+    """One table per clip kind: medians over that kind's clips, the columns its runs report."""
     lines = [f"# {sweep.spec.sweep}", "",
-             f"Medians over the clips; base graph `{sweep.spec.graph}`; ms / frame: the nodes that ran "
-             "(sources left out; nodes taken from the batch cache count nothing).", "",
-             head, "|" + "---|" * (len(labels) + 4)]
-    for s in summary:
-        lines.append(f"| {s['variant']} | " + " | ".join(_fmt(s["values"][k]) for k in labels)
-                     + f" | {_fmt(s['ms_per_frame'])} | {s['cached_nodes']} | {s['ok']} / {s['clips']} |")
+             f"Medians over the clips of each kind; base graph `{sweep.spec.graph}`; ms / frame: the nodes "
+             "that ran (sources left out; nodes taken from the batch cache count nothing).", ""]
+    kinds: dict[str, list[str]] = {}
+    for clip in sweep.clips():
+        kinds.setdefault(sweep.clip_kind(clip), []).append(clip)
+    for kind, clips in kinds.items():
+        mine = [r for r in rows if r["clip"] in clips]
+        table = per_variant(sweep, mine)
+        labels = [k for k in sweep.spec.report.columns
+                  if any(not math.isnan(t["values"][k]) for t in table)]
+        if len(kinds) > 1:
+            lines += [f"## {kind}: {', '.join(clips)}", ""]
+        lines += ["| variant | " + " | ".join(labels) + " | ms / frame | nodes from cache | clips ok |",
+                  "|" + "---|" * (len(labels) + 4)]
+        for s in table:
+            lines.append(f"| {s['variant']} | " + " | ".join(_fmt(s["values"][k]) for k in labels)
+                         + f" | {_fmt(s['ms_per_frame'])} | {s['cached_nodes']} | {s['ok']} / {s['clips']} |")
+        lines.append("")
     failed = [r for r in rows if r["status"] not in ("ok", "done")]
     absent = sweep.not_applicable()
     if failed or sweep.skipped or absent:
-        lines += ["", "Not in the table:"]
+        lines += ["Not in the tables:"]
         lines += [f"* {r['variant']} / {r['clip']}: {r['status']} — {r['error']}" for r in failed]
         lines += [f"* clip {name}: skipped — {why}" for name, why in sweep.skipped.items()]
         lines += [f"* {v} / {c}: not applicable — {why}" for (v, c), why in absent.items()]

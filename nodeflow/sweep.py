@@ -10,7 +10,7 @@ A sweep file (YAML)::
       astronaut: {}
       fast mouth: {fast_mouth: true}
       helen photo: {inputs: {image: /data/x.jpg}, needs: /data/x.jpg}   # skipped when missing
-      real clip: {graph: real.yaml, inputs: {video: /data/c.mp4}}     # a clip kind with its own graph
+      real clip: {graph: real.yaml, kind: real, inputs: {video: /data/c.mp4}}   # its own graph
     variants:                           # name -> what changes
       full: {}
       LK + Laplacian: {inputs: {core: core_lk_laplacian.yaml}}
@@ -26,7 +26,8 @@ A sweep file (YAML)::
 is the sweep file's folder. A clip's ``graph`` (relative to the sweep file)
 replaces the base graph for that clip — another kind of clip, such as real
 footage scored against reference landmarks; a variant whose ``inputs`` that
-graph does not declare is not run on it (listed as not applicable).
+graph does not declare is not run on it (listed as not applicable). The
+report has one table per clip ``kind`` (default: the clip's graph name).
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ class Clip(_Strict):
     inputs: dict[str, Any] = Field(default_factory=dict)
     needs: str | None = None
     graph: str | None = None
+    kind: str | None = None
 
 
 class Variant(_Strict):
@@ -99,6 +101,12 @@ class Sweep:
         clip = self.spec.clips[name]
         own = clip.graph if isinstance(clip, Clip) else None
         return (self.path.parent / own).resolve() if own else self.graph
+
+    def clip_kind(self, name: str) -> str:
+        """The clip's ``kind`` (its table in the report): given, else its graph's file name without .yaml."""
+        clip = self.spec.clips[name]
+        given = clip.kind if isinstance(clip, Clip) else None
+        return given or self.clip_graph(name).stem
 
     def not_applicable(self) -> dict[tuple[str, str], str]:
         """(variant, clip) -> why it is not run: the clip's graph lacks an input the variant sets."""

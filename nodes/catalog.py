@@ -27,13 +27,15 @@ from nodes.retarget_writer import RetargetWriter
 from nodes.side_by_side import SideBySide
 from nodes.stereo_match import StereoMatch
 from nodes.synthetic_face import SyntheticFace
+from nodes.synthetic_face3d import SyntheticFace3D
 from nodes.synthetic_stereo import SyntheticStereo
 from nodes.tracking_monitor import TrackingMonitor
 from nodes.triangulate import Triangulate
 
 __nodeflow_nodes__ = [
-    CameraPair, SyntheticFace, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker, ParticleFilter,
-    LaplacianInit, LMMeshTracker, LandmarkAnchor, LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics,
-    ReferenceMetrics, CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D,
-    RetargetWriter, Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
+    CameraPair, SyntheticFace, SyntheticFace3D, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,
+    ParticleFilter, LaplacianInit, LMMeshTracker, LandmarkAnchor, LKVertexTracker, FeatureVertices,
+    TrackingMonitor, Metrics, ReferenceMetrics, CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget,
+    Render2D, Deform3D, Render3D, RetargetWriter, Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch,
+    Triangulate, Metrics3D,
 ]

@@ -21,7 +21,8 @@ is those points. With ``debias`` the fit is made there too and its offset
 from the points kept: later anchors are the fit plus that offset, so where
 the init points define the convention (exact ground truth of a synthetic
 clip, a user's corrected points) a fit that places this face's landmarks
-differently does not pull the tracker away from them. Without it (the
+differently does not pull the tracker away from them; the offset moves with
+the face (the affine motion of the fit since the init frame). Without it (the
 default, as with ASM detections) the fit also corrects a start that is off.
 
 YAML::
@@ -49,7 +50,7 @@ from nodes.asm.fit import fit_asm, start_shape
 from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
 from nodes.asm.track import fit_tracked
 from nodes.markup import load_markup
-from nodes.types import FRAME, POINTS, Frame
+from nodes.types import CONFIDENCE, FRAME, POINTS, Frame
 
 
 class LandmarkAnchor(Node):
@@ -68,6 +69,11 @@ class LandmarkAnchor(Node):
         check_every: int = Field(15, ge=0, description="every n-th frame, detect the face near the anchor "
                                  "and restart the chain from the detection's fit when they disagree "
                                  "(0: never)")
+        contour: str = Field("jaw", description="markup group of the contour points (on a turned face a "
+                             "landmark model puts them on the silhouette, not on the surface)")
+        turn_scale: float = Field(0.15, gt=0, description="head turn at which the contour points' "
+                                  "confidence halves: nose-tip offset from the eye-corner midpoint along "
+                                  "the eye line, share of the eye-corner distance (about 15 degrees)")
         max_gap: float = Field(0.08, gt=0, description="disagreement that restarts the chain: median point "
                                "distance, share of the points' RMS radius")
         debias: bool = Field(False, description="keep the offset between the init points and the fit on "
@@ -78,6 +84,8 @@ class LandmarkAnchor(Node):
     points = Input(POINTS, optional=True, description="tracked feature points this frame (LK), px")
     init = Input(POINTS, optional=True, description="points of a detection (first frame, re-detection)")
     anchor = Output(POINTS, description="the landmark estimate, feature points in markup order, px")
+    confidence = Output(CONFIDENCE, description="per point, 0..1: how far to trust it (contour points "
+                        "less as the head turns)")
     score = Output(Value(float), description="fit score: patch Mahalanobis distance per value (~1 on a "
                    "face; large off one); 0 for init points")
     ms = Output(Value(float), description="time taken by the fit, ms")
@@ -85,10 +93,14 @@ class LandmarkAnchor(Node):
     def open(self) -> None:
         markup = load_markup(self.params.markup)
         self._selection = markup.select(np.eye(68), np.float64)
+        entries = markup.entries
+        self._turn_points = [entries.index(30), entries.index(36), entries.index(45)]
+        self._contour = np.array([g == self.params.contour for g in markup.group_of_points()])
         self._model = ASMModel.load(self.params.model) if self.params.variant == "asm" else None
         self._detector = FaceDetector()
         self._count = 0
-        self._offset: np.ndarray | float = 0.0
+        self._offset: np.ndarray | None = None
+        self._fit0: np.ndarray | None = None
         self._previous: np.ndarray | None = None
 
     def cache_token(self) -> str:
@@ -98,13 +110,43 @@ class LandmarkAnchor(Node):
     def reset(self) -> None:
         self._count = 0
 
+    def _confidence(self, points: np.ndarray) -> np.ndarray:
+        """(H,) float32: 1, and ``1 / (1 + (turn / turn_scale)⁴)`` for the contour points.
+
+        ``turn`` is the nose tip's offset from the middle of the outer eye
+        corners along the eye line, over their distance, measured on
+        ``points`` (the tracked ones): about 0 for a frontal face and 0.3 at a
+        30° head turn, where the contour points of a landmark fit lie on the
+        silhouette and no longer on the skin the mesh vertices follow.
+        """
+        nose, left, right = points[self._turn_points]
+        axis = right - left
+        iod = max(float(np.linalg.norm(axis)), 1e-9)
+        turn = float((nose - 0.5 * (left + right)) @ axis) / iod**2
+        out = np.ones(len(points), np.float32)
+        out[self._contour] = 1.0 / (1.0 + (turn / self.params.turn_scale) ** 4)
+        return out
+
+    def _debiased(self, fit: np.ndarray) -> np.ndarray:
+        """(H, 2) a fit plus the init frame's offset, carried by the affine motion of the fit since then.
+
+        The offset is the fit's bias on this face; it turns, scales and
+        foreshortens with the face (a yaw squeezes it), so it is moved by the
+        least-squares affine map from the init frame's fit to this one.
+        """
+        if self._offset is None:
+            return fit
+        design = np.c_[self._fit0, np.ones(len(fit))]
+        coef, *_ = np.linalg.lstsq(design, fit, rcond=None)
+        return fit + self._offset @ coef[:2]
+
     def _detection_fit(self, frame: Frame, anchor: np.ndarray):
         """(fit, anchor) of a face detected near ``anchor`` when it disagrees with it, else None."""
         found = self._detector.frontal_near(frame.gray_u8, anchor)
         if not found:
             return None
         fit = fit_asm(self._model, frame.gray_u8, start_shape(self._model, found[0]))
-        points = self._selection @ fit.points + self._offset
+        points = self._debiased(self._selection @ fit.points)
         radius = float(np.sqrt(((anchor - anchor.mean(axis=0)) ** 2).sum(axis=1).mean()))
         gap = float(np.median(np.linalg.norm(points - anchor, axis=1)))
         return (fit, points) if gap > self.params.max_gap * radius else None
@@ -116,23 +158,26 @@ class LandmarkAnchor(Node):
         t0 = time.perf_counter()
         if init is not None:
             self._count = 0
-            self._offset = 0.0
+            self._offset = None
             self._previous = np.asarray(init, np.float64)
             if self.params.debias:
                 fit = fit_tracked(self._model, frame.gray_u8, init, self._selection)
-                self._offset = np.asarray(init, np.float64) - self._selection @ fit.points
+                self._fit0 = self._selection @ fit.points
+                self._offset = np.asarray(init, np.float64) - self._fit0
             return {"anchor": np.asarray(init, np.float32), "score": 0.0,
+                    "confidence": self._confidence(np.asarray(init, np.float64)),
                     "ms": 1000 * (time.perf_counter() - t0)}
         self._count += 1
         if points is None or self._count % self.params.every:
             return None
         pose_on = points if self.params.start == "tracked" or self._previous is None else self._previous
         fit = fit_tracked(self._model, frame.gray_u8, pose_on, self._selection)
-        anchor = self._selection @ fit.points + self._offset
+        anchor = self._debiased(self._selection @ fit.points)
         if self.params.check_every and self._count % self.params.check_every == 0:
             checked = self._detection_fit(frame, anchor)
             if checked is not None:
                 fit, anchor = checked
         self._previous = anchor
         return {"anchor": anchor.astype(np.float32), "score": float(fit.score),
+                "confidence": self._confidence(np.asarray(points, np.float64)),
                 "ms": 1000 * (time.perf_counter() - t0)}

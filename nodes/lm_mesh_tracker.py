@@ -88,6 +88,8 @@ class LMMeshTracker(Node):
     prev_vertices = Input(VERTICES, optional=True, description="previous result (back edge)")
     anchor = Input(POINTS, optional=True, description="an independent landmark estimate this frame, px "
                    "(LandmarkAnchor): pulls the feature vertices (anchor_weight)")
+    anchor_confidence = Input(CONFIDENCE, optional=True, description="per anchor point, 0..1: scales its "
+                              "pull (LandmarkAnchor.confidence)")
     prev_visibility = Input(CONFIDENCE, optional=True, description="previous frame's visibility (back "
                             "edge): covered feature vertices are not pulled by the anchor")
     vertices = Output(VERTICES, description="tracked vertices, px")
@@ -115,7 +117,7 @@ class LMMeshTracker(Node):
     def process(self, timestamp: int, frame: Frame, mesh: Mesh, guess: np.ndarray | None = None,
                 prev_frame: Frame | None = None,
                 prev_vertices: np.ndarray | None = None,
-                anchor: np.ndarray | None = None,
+                anchor: np.ndarray | None = None, anchor_confidence: np.ndarray | None = None,
                 prev_visibility: np.ndarray | None = None) -> dict[str, Any]:
         p = self.params
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
@@ -149,6 +151,9 @@ class LMMeshTracker(Node):
         if prev_visibility is not None and len(prev_visibility) == mesh.n_vertices:
             seen_before = np.asarray(prev_visibility, np.float64)
             weights, prior = seen_before[mesh.feature_index], seen_before[mesh.triangles].mean(axis=1)
+        if anchor_confidence is not None and len(anchor_confidence) == len(mesh.feature_index):
+            trust = np.asarray(anchor_confidence, np.float64)
+            weights = trust if weights is None else weights * trust
         x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights, prior)
         self._before_prev = x_prev
         if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):

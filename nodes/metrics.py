@@ -57,6 +57,7 @@ class Metrics(Node):
         self._recent: list[np.ndarray] = []
         self._jitter_sum, self._jitter_n, self._frames = 0.0, 0, 0
         self._all, self._feat, self._far = ErrorHistogram(), ErrorHistogram(), ErrorHistogram()
+        self._visible, self._hidden = ErrorHistogram(), ErrorHistogram()
         self._per_frame: list[float] = []
         self._iod: list[float] = []
         self._open = True
@@ -87,6 +88,10 @@ class Metrics(Node):
         if truth is None:
             return None
         error = np.linalg.norm(v - truth.map(mesh.vertices), axis=1).astype(np.float32)
+        if hasattr(truth, "visible"):
+            seen = truth.visible(mesh.vertices.astype(np.float64))
+            self._visible.add(error[seen])
+            self._hidden.add(error[~seen])
         self._all.add(error)
         self._feat.add(error[mesh.feature_index])
         self._far.add(error[self._far_mask])
@@ -116,6 +121,9 @@ class Metrics(Node):
                 "late_error_px": float(np.median(per_frame[-max(len(per_frame) // 10, 1):])),
                 "per_frame_median_px": per_frame.round(4).tolist(),
             })
+            if self._visible.n or self._hidden.n:
+                out["visible_vertex_error_px"] = self._visible.summary()
+                out["hidden_vertex_error_px"] = self._hidden.summary()
         return out
 
     def close(self) -> None:

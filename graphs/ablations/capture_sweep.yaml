@@ -11,22 +11,33 @@ graph: synthetic.yaml
 mode: batch
 inputs: {frames: 120}
 clips:
-  astronaut: {}
-  astronaut, fast mouth: {fast_mouth: true}
+  astronaut: {kind: 2D synthetic}
+  astronaut, fast mouth: {inputs: {fast_mouth: true}, kind: 2D synthetic}
   faces68 helen/1002681492_1:
+    kind: 2D synthetic
     inputs: {image: "${sweep_dir}/../../../shared/data/faces68/train/helen/1002681492_1.jpg"}
     needs: ../../../shared/data/faces68/train/helen/1002681492_1.jpg
   faces68 afw/1130084326_1:
+    kind: 2D synthetic
     inputs: {image: "${sweep_dir}/../../../shared/data/faces68/train/afw/1130084326_1.jpg"}
     needs: ../../../shared/data/faces68/train/afw/1130084326_1.jpg
-  astronaut, a hand over the face: {occluder: true}
+  astronaut, a hand over the face: {inputs: {occluder: true}, kind: 2D synthetic}
+  "3D: head turns to ±30° yaw, ±15° pitch": {graph: synthetic3d.yaml, kind: 3D synthetic}
+  "3D: a hand over the mouth and a cheek": {graph: synthetic3d.yaml, kind: 3D synthetic, inputs: {occluder: true}}
+  "3D: a moving light, a 20 % gain ramp": {graph: synthetic3d.yaml, kind: 3D synthetic, inputs: {light: true}}
+  "3D: 176x144, JPEG quality 30":
+    graph: synthetic3d.yaml
+    kind: 3D synthetic
+    inputs: {width: 176, height: 144, focal: 220, jpeg_quality: 30}
   "real: single_face":
     graph: real.yaml
+    kind: real
     inputs: {video: "${sweep_dir}/../../../shared/data/video/single_face.mp4",
              reference: "${sweep_dir}/../../../shared/data/reference/single_face.npz"}
     needs: ../../../shared/data/reference/single_face.npz
   "real: carphone_pristine":
     graph: real.yaml
+    kind: real
     inputs: {video: "${sweep_dir}/../../../shared/data/video/carphone_pristine.mp4",
              reference: "${sweep_dir}/../../../shared/data/reference/carphone_pristine.npz"}
     needs: ../../../shared/data/reference/carphone_pristine.npz
@@ -64,6 +75,10 @@ report:
     feature median px: feature_error_px.median
     last / frame 10: last_vs_frame10
     jitter px: jitter_px
+    tracked frames: frames
+    visible vertex median px: visible_vertex_error_px.median
+    visible vertex p95 px: visible_vertex_error_px.p95
+    hidden vertex median px: hidden_vertex_error_px.median
     real NME mean: nme.mean
     real NME worst valid frame: nme.max
     real valid share: valid_share

@@ -158,6 +158,21 @@ class StereoMotion:
         return Rotation.from_euler("xyz", angles, degrees=True).as_matrix(), shift
 
 
+@dataclass(frozen=True)
+class TurnMotion(StereoMotion):
+    """Large head turns for monocular scenarios: yaw up to ``yaw_deg``, pitch up to ``pitch_deg``."""
+
+    yaw_deg: float = 30.0
+    pitch_deg: float = 15.0
+
+    def pose(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        phase = 2 * np.pi * t / max(self.frames, 1)
+        angles = np.array([self.pitch_deg * np.sin(1.5 * phase + 0.6), self.yaw_deg * np.sin(phase),
+                           0.2 * self.pitch_deg * np.sin(0.7 * phase)])
+        shift = self.head_mm * np.array([np.sin(phase * 0.9), 0.5 * np.sin(phase * 1.1), 0.6 * np.sin(phase)])
+        return Rotation.from_euler("xyz", angles, degrees=True).as_matrix(), shift
+
+
 def rig_calibration(width: int, height: int, focal: float, baseline: float) -> StereoCalibration:
     """Two identical pinhole cameras (no distortion), the right one ``baseline`` mm to the right."""
     k = np.array([[focal, 0, (width - 1) / 2], [0, focal, (height - 1) / 2], [0, 0, 1.0]])
@@ -239,17 +254,19 @@ class StereoScene:
             )
         return views[0], views[1]
 
+    def render_view(self, points: np.ndarray, k: np.ndarray,
+                    wall: np.ndarray) -> tuple[np.ndarray, Fragments]:
+        """One camera's image (H, W, 3) float32 of camera-frame face vertices (N, 3), and its fragments."""
+        faces = self.face.triangles
+        fragments = rasterise(k, points, faces, self.calibration.image_size)
+        return shade(fragments, faces, self.face.uv, self.face.texture, wall), fragments
+
     def render(self, t: int) -> tuple[np.ndarray, np.ndarray, Fragments]:
         """Both views at frame t before gain and noise, (H, W, 3) float32, and the left view's fragments."""
         left3d = self.camera_vertices(t)
-        size, faces = self.calibration.image_size, self.face.triangles
-        views = []
-        for points, k, wall in ((left3d, self.calibration.K1, self.backgrounds[0]),
-                                (self.to_right(left3d), self.calibration.K2, self.backgrounds[1])):
-            fragments = rasterise(k, points, faces, size)
-            views.append((shade(fragments, faces, self.face.uv, self.face.texture, wall), fragments))
-        (left, left_fragments), (right, _) = views
-        return left, right, left_fragments
+        left, fragments = self.render_view(left3d, self.calibration.K1, self.backgrounds[0])
+        right, _ = self.render_view(self.to_right(left3d), self.calibration.K2, self.backgrounds[1])
+        return left, right, fragments
 
 
 @dataclass(frozen=True)
