@@ -41,8 +41,9 @@ class Delaunay(Node):
         model_config = ConfigDict(extra="forbid")
         markup: str = Field("capture44", description="markup that names outline and holes")
         vertices: int = Field(300, ge=50, le=20000, description="approximate vertex count")
-        min_triangle_area: float = Field(40.0, ge=0, description="fewer vertices on small faces: triangles "
-                                         "average at least this, px² (0: always `vertices`)")
+        min_triangle_area: float = Field(40.0, ge=0, description="fewer vertices on small faces, aiming at "
+                                         "triangles of this area, px² (never fewer than the feature points "
+                                         "and ten more; 0: always `vertices`)")
         min_angle: float = Field(30.0, ge=10, le=34, description="minimum triangle angle, deg")
         holes: list[str] = Field(default_factory=list, description="markup holes to leave out")
         rebuild: bool = Field(False, description="triangulate anew on every re-detection")

@@ -11,5 +11,7 @@ time.
 * :mod:`~nodes.capture.raster` — pixel tables, triangle labels, bilinear sampling;
 * :mod:`~nodes.capture.photometric` — reference pixels and the data terms (eqs. 2–3);
 * :mod:`~nodes.capture.mesh_model` — per-mesh operators: smoothness (eq. 4), band solver;
-* :mod:`~nodes.capture.lm` — the Levenberg–Marquardt step (eq. 5).
+* :mod:`~nodes.capture.lm` — the Levenberg–Marquardt step (eq. 5) with the landmark anchor;
+* :mod:`~nodes.capture.folds` — folded triangles and the orientation-preserving step limit;
+* :mod:`~nodes.capture.keyframes` — keyframe references for appearance that changes.
 """

@@ -41,9 +41,10 @@ def build_mesh(points: np.ndarray, markup: Markup, target_vertices: int = 300,
     target_vertices : int
         Approximate vertex count (the maximum triangle area is adjusted to it).
     min_triangle_area : float
-        Fewer vertices on a small face, so that triangles average at least
-        this many px² (a triangle of a few pixels carries no photometric
-        information); 0: always ``target_vertices``.
+        Fewer vertices on a small face, aiming at triangles of this many px²
+        (a triangle of a few pixels carries no photometric information), but
+        never fewer than the feature points and ten more; 0: always
+        ``target_vertices``.
     min_angle : float
         Minimum triangle angle, degrees (Triangle's quality bound).
     holes : tuple of str

@@ -128,3 +128,40 @@ def test_bad_sweep_files_are_clear_errors(sweep_file, text, message):
     bad.write_text(text)
     with pytest.raises(NodeflowError, match=message):
         load_sweep(bad)
+
+
+OTHER_GRAPH = """
+    name: other kind
+    inputs:
+      count: {default: 4}
+    nodes:
+      src: {type: Counter, params: {count: "${count}"}}
+      a: {type: Affine, params: {gain: 3}, inputs: {x: src.value}}
+      out: {type: JsonSummary, inputs: {x: a.y}}
+"""
+
+
+def test_a_clip_kind_with_its_own_graph_gets_its_own_table(sweep_file, tmp_path):
+    graph = tmp_path / "tiny.yaml"
+    graph.write_text(graph.read_text().replace("LoggedCounter", "Counter").replace(', log: "${log}"', "")
+                     .replace("  log: {required: true}\n", "  extra: {default: 1}\n"))
+    (tmp_path / "other.yaml").write_text(textwrap.dedent(OTHER_GRAPH))
+    text = sweep_file.read_text().replace("inputs: {log:", "# inputs: {log:")
+    text = text.replace("  absent: {inputs: {count: 9}, needs: no/such/file}",
+                        "  elsewhere: {graph: other.yaml, kind: other, inputs: {count: 3}}")
+    text = text.replace("  gain: {grid: {a.gain: [2, 10]}}", "  gain: {grid: {a.gain: [2, 10]}}\n"
+                        "  extra input: {inputs: {extra: 5}}")
+    sweep_file.write_text(text)
+    sweep = load_sweep(sweep_file)
+    assert sweep.clip_kind("short") == "tiny" and sweep.clip_kind("elsewhere") == "other"
+    assert list(sweep.not_applicable()) == [("extra input", "elsewhere")]
+    out = tmp_path / "out"
+    assert main(["ablate", str(sweep_file), "-o", str(out), "--no-cache", "--no-progress"]) == 0
+    table = (out / "results.md").read_text()
+    assert "## tiny: short, long" in table and "## other: elsewhere" in table
+    other = table.split("## other: elsewhere")[1]
+    rows = [line for line in other.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    # the other graph's gain 3 unless the variant sets it: mean of 0, 1, 2 is 1 -> 3, then x2 / x10
+    assert [r.split(" | ")[:2] for r in rows] == [["| plain", "3"], ["| gain a.gain=2", "2"],
+                                                  ["| gain a.gain=10", "10"]]
+    assert "extra input / elsewhere: not applicable — other.yaml has no input 'extra'" in table

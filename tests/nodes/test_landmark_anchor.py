@@ -56,10 +56,28 @@ def test_init_points_are_the_anchor_and_debias_keeps_their_offset(clip):
     a = plain.process(1, frame=clip[1]["frame"], points=tracked)["anchor"]
     b = kept.process(1, frame=clip[1]["frame"], points=tracked)["anchor"]
     selection = markup.select(np.eye(68), np.float64)
-    fit0 = fit_tracked(ASMModel.load(), clip[0]["frame"].gray_u8, init, selection)
-    assert np.allclose(b - a, init - selection @ fit0.points, atol=1e-3)
+    fit0 = selection @ fit_tracked(ASMModel.load(), clip[0]["frame"].gray_u8, init, selection).points
+    offset = init - fit0
+    assert np.abs(offset.mean(axis=0) - [3.0, 0.0]).max() < 2.0
+    # the offset moves with the face: by the affine map from the first fit to this one
+    coef, *_ = np.linalg.lstsq(np.c_[fit0, np.ones(len(fit0))], a.astype(np.float64), rcond=None)
+    assert np.allclose(b - a, offset @ coef[:2], atol=1e-3)
 
 
 def test_variant_none_is_the_papers_pure_tracking(clip):
     node = _anchor(variant="none")
     assert node.process(0, frame=clip[0]["frame"], points=np.zeros((44, 2), np.float32)) is None
+
+
+def test_a_detection_near_the_face_restarts_a_chain_that_went_wrong(clip):
+    markup = load_markup("capture44")
+    truth = markup.select(clip[1]["landmarks"]).astype(np.float64)
+    iod = np.linalg.norm(clip[1]["landmarks"][36] - clip[1]["landmarks"][45])
+    unchecked, checked = _anchor(check_every=0), _anchor(check_every=1)
+    for node in (unchecked, checked):
+        node.process(0, frame=clip[0]["frame"], init=markup.select(clip[0]["landmarks"]))
+        node._previous = truth + [0.35 * iod, 0.25 * iod]  # the chain has left the face
+    lost = unchecked.process(1, frame=clip[1]["frame"], points=truth.astype(np.float32))["anchor"]
+    back = checked.process(1, frame=clip[1]["frame"], points=truth.astype(np.float32))["anchor"]
+    assert np.linalg.norm(lost - truth, axis=1).mean() / iod > 0.15
+    assert np.linalg.norm(back - truth, axis=1).mean() / iod < 0.08

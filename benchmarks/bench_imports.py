@@ -1,0 +1,82 @@
+"""Import time of every node module and the demo's start-up, each in fresh processes.
+
+Per node module of ``nodes.catalog``: the wall time of ``python -c "import
+MODULE"`` minus that of an empty interpreter, median of ``--repeat`` fresh
+processes, and which of the project's libraries it loads. The demo's
+start-up: ``nodeflow validate graphs/demo.yaml`` (import, registry, graph
+load and checks) in a fresh process. ``--root`` runs the same measurements on
+another checkout of the project (e.g. an earlier commit, for before/after).
+
+    python benchmarks/bench_imports.py --json benchmarks/results/imports.json [--root OTHER_CHECKOUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from results_io import write_results
+
+ROOT = Path(__file__).resolve().parents[1]
+LIBRARIES = ("nodes.asm", "nodes.retarget", "nodes.stereo", "matplotlib", "pyvista")
+
+
+def _wall(code: list[str], root: Path, repeat: int) -> float:
+    """Median wall time (ms) of a command run in ``root`` with ``root`` first on the import path."""
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(code, cwd=root, env=env, check=True, capture_output=True)
+        times.append(1000 * (time.perf_counter() - t0))
+    return float(np.median(times))
+
+
+def node_modules(root: Path) -> list[str]:
+    """The modules the catalog imports node classes from (``from nodes.x import Y`` lines)."""
+    text = (root / "nodes" / "catalog.py").read_text()
+    return sorted({line.split()[1] for line in text.splitlines() if line.startswith("from nodes.")})
+
+
+def loaded_libraries(module: str, root: Path) -> list[str]:
+    """Which of :data:`LIBRARIES` importing ``module`` loads."""
+    code = (f"import sys, json; import {module}; "
+            f"print(json.dumps(sorted({{m.split('.')[0] if m.split('.')[0] != 'nodes' else "
+            f"'.'.join(m.split('.')[:2]) for m in sys.modules}})))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, env={**os.environ, "PYTHONPATH": str(root)},
+                         check=True, capture_output=True, text=True).stdout
+    names = set(json.loads(out))
+    return [lib for lib in LIBRARIES if lib in names]
+
+
+def measure(root: Path, repeat: int) -> dict:
+    empty = _wall([sys.executable, "-c", "pass"], root, repeat)
+    modules = {}
+    for module in node_modules(root):
+        ms = _wall([sys.executable, "-c", f"import {module}"], root, repeat) - empty
+        modules[module] = {"import_ms": round(ms, 1), "loads": loaded_libraries(module, root)}
+        print(f"{module:28s} {ms:7.1f} ms  {' '.join(modules[module]['loads'])}")
+    startup = _wall([sys.executable, "-m", "nodeflow.cli", "validate", "graphs/demo.yaml"], root, repeat)
+    print(f"demo start-up (nodeflow validate graphs/demo.yaml): {startup:.0f} ms; "
+          f"empty interpreter {empty:.0f} ms")
+    return {"root": str(root), "empty_interpreter_ms": round(empty, 1), "demo_startup_ms": round(startup, 1),
+            "modules": modules}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--root", type=Path, default=ROOT, help="checkout to measure (default: this one)")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    write_results(args.json, measure(args.root.resolve(), args.repeat))
+
+
+if __name__ == "__main__":
+    main()
