@@ -44,6 +44,7 @@ nodes:
   out:
     type: CaptureWriter
     inputs: {frame: src.frame, mesh: left.mesh@latest, vertices: left.vertices, confidence: left.confidence,
-             vertices3d: tri.vertices3d, reprojection_error: tri.reprojection_error}
+             vertices3d: tri.vertices3d, reprojection_error: tri.reprojection_error,
+             visibility: left.visibility, anchor: left.landmark_fit, reason: left.lost_reason}
 outputs:
   vertices3d: tri.vertices3d

@@ -26,7 +26,8 @@ nodes:
   out:
     type: CaptureWriter
     inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
-             vertex_error: metrics.vertex_error, confidence: capture.confidence}
+             vertex_error: metrics.vertex_error, confidence: capture.confidence,
+             visibility: capture.visibility}
   cartoon:
     type: CartoonTarget
     inputs: {frame: src.frame}

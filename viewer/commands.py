@@ -18,7 +18,7 @@ from nodeflow.errors import EXIT_OK, UserError
 from nodes.pyvista_backend import has_display, pyvista
 from viewer.run_data import load_run
 
-SCALARS = ("error", "confidence", "displacement", "reprojection")
+SCALARS = ("error", "confidence", "visibility", "displacement", "reprojection")
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -121,6 +121,8 @@ class RunData:
         vertices = self.capture.get("vertices3d", self.capture["vertices"])
         if self.first_valid is not None:
             out["displacement"] = np.linalg.norm(vertices - vertices[self.first_valid][None], axis=2)
+        if "visibility" in self.capture:
+            out["visibility"] = self.capture["visibility"]
         if "feature_confidence" in self.capture:
             confidence = np.full(self.capture["vertices"].shape[:2], np.nan, np.float32)
             confidence[:, self.capture["feature_index"]] = self.capture["feature_confidence"]

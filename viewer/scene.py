@@ -21,7 +21,8 @@ from nodes.pyvista_backend import add_face, polydata
 from viewer.run_data import RunData
 
 EDGE, POINTS = (0.25, 0.85, 0.3), (0.9, 0.15, 0.15)
-COLOURMAPS = {"error": "plasma", "reprojection": "plasma", "displacement": "viridis", "confidence": "RdYlGn"}
+COLOURMAPS = {"error": "plasma", "reprojection": "plasma", "displacement": "viridis", "confidence": "RdYlGn",
+              "visibility": "RdYlGn"}
 
 
 def _plane_points(xy: np.ndarray, z: float) -> np.ndarray:
@@ -270,7 +271,7 @@ class Scene:
     off_screen : bool
     scalars : str or None
         Colour the capture mesh by this per-vertex quantity (``error``,
-        ``confidence``, ``displacement``, ``reprojection``); None: plain edges.
+        ``confidence``, ``visibility``, ``displacement``, ``reprojection``); None: plain edges.
     vertex : int or None
         The vertex whose trajectory the chart shows (default: the nose tip feature point).
     panel_size : (int, int)

@@ -18,7 +18,7 @@ def test_the_demo_run_is_found_whole(demo_run):
         assert run.capture["vertices"].shape[0] == 8 and run.target3d["vertices"].shape[0] == 8
         assert run.source is not None and run.source_note == "source.mp4" and run.cartoon is not None
         scalars = run.capture_scalars
-        assert set(scalars) == {"error", "displacement", "confidence"}
+        assert set(scalars) == {"error", "displacement", "confidence", "visibility"}
         assert np.all(scalars["displacement"][0] == 0)
         first = run.source[0]
         assert first is not None and first.shape[:2][::-1] == run.source.size
