@@ -27,7 +27,7 @@ nodes:
     type: CaptureWriter
     inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
              vertex_error: metrics.vertex_error, confidence: capture.confidence,
-             visibility: capture.visibility}
+             visibility: capture.visibility, anchor: capture.landmark_fit, reason: capture.lost_reason}
   cartoon:
     type: CartoonTarget
     inputs: {frame: src.frame}

@@ -44,6 +44,8 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Value
 from nodes.io.overlay import draw_mesh
+from nodes.io.run_folder import CAPTURE3D_DIR, CAPTURE_CSV, CAPTURE_NPZ, OVERLAY_MP4, SOURCE_MP4
+from nodes.io.run_folder import CaptureKeys as K
 from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.io.video import FrameWriter
 from nodes.markup import load_markup
@@ -51,8 +53,8 @@ from nodes.retarget.mesh_io import write_ply
 from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, VERTICES3D, Frame, Mesh
 
 # Per-frame arrays that are in capture.npz only when their inputs are connected.
-OPTIONAL = ("vertex_error", "feature_confidence", "visibility", "vertices3d", "reprojection_error",
-            "landmark_fit")
+OPTIONAL = (K.VERTEX_ERROR, K.FEATURE_CONFIDENCE, K.VISIBILITY, K.VERTICES3D, K.REPROJECTION_ERROR,
+            K.LANDMARK_FIT)
 
 
 class CaptureWriter(Node):
@@ -62,11 +64,11 @@ class CaptureWriter(Node):
 
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
-        npz: str = Field("capture.npz", description="arrays file in the run folder")
-        csv: str | None = Field("capture.csv", description="per-frame CSV (null: none)")
-        video: str | None = Field("overlay.mp4", description="overlay video (null: none)")
-        source_video: str | None = Field("source.mp4", description="the input frames as a video (null: none)")
-        mesh3d: str | None = Field("capture3d", description="folder of per-frame 3D PLYs (null: none)")
+        npz: str = Field(CAPTURE_NPZ, description="arrays file in the run folder")
+        csv: str | None = Field(CAPTURE_CSV, description="per-frame CSV (null: none)")
+        video: str | None = Field(OVERLAY_MP4, description="overlay video (null: none)")
+        source_video: str | None = Field(SOURCE_MP4, description="the input frames as a video (null: none)")
+        mesh3d: str | None = Field(CAPTURE3D_DIR, description="folder of per-frame 3D PLYs (null: none)")
         markup: str = Field("capture44", description="markup of the feature points (CSV columns)")
 
     frame = Input(FRAME, description="every frame (frames without vertices are invalid)")
@@ -116,11 +118,11 @@ class CaptureWriter(Node):
             missing = np.full((self._mesh.n_vertices, 2), np.nan, np.float32)
             self._vertices.append(vertices if valid else missing)
         stereo = valid and vertices3d is not None
-        rows = {"vertex_error": vertex_error, "feature_confidence": confidence, "visibility": visibility,
-                "vertices3d": vertices3d, "reprojection_error": reprojection_error if stereo else None}
+        rows = {K.VERTEX_ERROR: vertex_error, K.FEATURE_CONFIDENCE: confidence, K.VISIBILITY: visibility,
+                K.VERTICES3D: vertices3d, K.REPROJECTION_ERROR: reprojection_error if stereo else None}
         for name, row in rows.items():
             self._optional[name].append(row if valid else None)
-        self._optional["landmark_fit"].append(anchor)
+        self._optional[K.LANDMARK_FIT].append(anchor)
         self._reasons.append(reason or "")
         if stereo and self.params.mesh3d:
             path = self.run.output_path(f"{self.params.mesh3d}/frame_{frame.index:05d}.ply")
@@ -151,14 +153,15 @@ class CaptureWriter(Node):
             if len(self._log):
                 arrays: dict[str, Any] = self._log.arrays(timestamps=True)
                 if any(self._reasons):
-                    arrays["lost_reason"] = np.asarray(self._reasons, dtype=str)
-                valid = arrays["valid"]
+                    arrays[K.LOST_REASON] = np.asarray(self._reasons, dtype=str)
+                valid = arrays[K.VALID]
                 spilled = {}
                 if self._mesh is not None:
-                    arrays.update(triangles=self._mesh.triangles, reference_vertices=self._mesh.vertices,
-                                  feature_index=self._mesh.feature_index)
-                    spilled = {"vertices": (self._vertices, None),
-                               "feature_points": (self._vertices, self._mesh.feature_index)}
+                    arrays.update({K.TRIANGLES: self._mesh.triangles,
+                                   K.REFERENCE_VERTICES: self._mesh.vertices,
+                                   K.FEATURE_INDEX: self._mesh.feature_index})
+                    spilled = {K.VERTICES: (self._vertices, None),
+                               K.FEATURE_POINTS: (self._vertices, self._mesh.feature_index)}
                     spilled.update({name: (rows.spill, None) for name, rows in self._optional.items()
                                     if rows.spill is not None})
                 write_npz(self.run.output_path(self.params.npz), arrays, spilled)

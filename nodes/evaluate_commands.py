@@ -21,6 +21,8 @@ import numpy as np
 
 from nodeflow.errors import EXIT_OK, UserError
 from nodes.evaluation.reference import ReferenceError, ReferenceScore, load_reference, score_capture
+from nodes.io.run_folder import CAPTURE_NPZ, MANIFEST_JSON
+from nodes.io.run_folder import CaptureKeys as K
 from nodes.markup import load_markup
 from nodes.shared_data import shared_data_dir
 
@@ -37,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _clip_reference(run_dir: Path) -> Path:
-    manifest = run_dir / "manifest.json"
+    manifest = run_dir / MANIFEST_JSON
     video = None
     if manifest.is_file():
         graph = json.loads(manifest.read_text()).get("graph") or {}
@@ -54,15 +56,15 @@ def _clip_reference(run_dir: Path) -> Path:
 
 def score_run(run_dir: Path, reference: Path, markup_name: str = "capture44") -> ReferenceScore:
     """The :class:`ReferenceScore` of a run folder's ``capture.npz`` against a reference file."""
-    capture = run_dir / "capture.npz"
+    capture = run_dir / CAPTURE_NPZ
     if not capture.is_file():
-        raise UserError(f"{run_dir}: no capture.npz (is it a capture run folder?)")
+        raise UserError(f"{run_dir}: no {CAPTURE_NPZ} (is it a capture run folder?)")
     with np.load(capture) as data:
-        missing = {"vertices", "valid", "feature_index"} - set(data.files)
+        missing = {K.VERTICES, K.VALID, K.FEATURE_INDEX} - set(data.files)
         if missing:
             raise UserError(f"{capture}: no {', '.join(sorted(missing))} array")
-        points = data["vertices"][:, data["feature_index"]]
-        valid = data["valid"]
+        points = data[K.VERTICES][:, data[K.FEATURE_INDEX]]
+        valid = data[K.VALID]
     try:
         return score_capture(points, valid, load_reference(reference), load_markup(markup_name))
     except ReferenceError as exc:

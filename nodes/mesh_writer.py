@@ -28,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
+from nodes.io.run_folder import TARGET3D_NPZ
 from nodes.io.spill import FrameLog, SpillArray, spill_folder, write_npz
 from nodes.retarget.gltf import write_morph_animation
 from nodes.retarget.mesh_io import write_obj, write_ply
@@ -47,7 +48,7 @@ class Mesh3DWriter(Node):
         folder: str = Field("target3d", description="folder of the per-frame files")
         gltf: str | None = Field("target3d.glb", description="glTF binary with morph targets (null: none)")
         gltf_max_frames: int = Field(3000, ge=1, description="most frames in the glTF (a morph target each)")
-        npz: str | None = Field("target3d.npz", description="arrays file (null: none)")
+        npz: str | None = Field(TARGET3D_NPZ, description="arrays file (null: none)")
 
     frame = Input(FRAME, description="every frame")
     target = Input(TARGET3D, description="the 3D target (hold it with @latest)")

@@ -30,6 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 from nodes.evaluation.histogram import ErrorHistogram, drift, last_vs_frame10
+from nodes.io.run_folder import METRICS_JSON
 from nodes.markup import load_markup
 from nodes.types import CONFIDENCE, MESH, VERTICES, Mesh
 
@@ -42,7 +43,7 @@ class Metrics(Node):
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
         markup: str = Field("capture44", description="markup (names the outer eye corners)")
-        path: str = Field("metrics.json", description="summary file in the run folder")
+        path: str = Field(METRICS_JSON, description="summary file in the run folder")
         name: str = Field("mesh", description="label of this tracker in the report")
 
     mesh = Input(MESH, description="the mesh (hold it with @latest)")

@@ -33,6 +33,7 @@ from nodeflow.ports import Input
 from nodes.capture.folds import folded
 from nodes.evaluation.reference import ReferenceError, load_reference, score_capture
 from nodes.geometry import signed_areas
+from nodes.io.run_folder import METRICS_JSON
 from nodes.markup import load_markup
 from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
 
@@ -49,7 +50,7 @@ class ReferenceMetrics(Node):
         reference: str = Field(..., description="reference landmarks .npz (dlib_landmarks, "
                                "mediapipe_landmarks, ..._found)")
         markup: str = Field("capture44", description="markup of the feature points")
-        path: str = Field("metrics.json", description="summary file in the run folder")
+        path: str = Field(METRICS_JSON, description="summary file in the run folder")
 
     frame = Input(FRAME, description="every frame (frames without vertices are invalid)")
     mesh = Input(MESH, optional=True, description="the mesh (hold it with @latest)")

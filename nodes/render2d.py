@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
+from nodes.io.run_folder import CARTOON_MP4
 from nodes.io.video import FrameWriter
 from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET2D
 from nodes.retarget.rig import Rig
@@ -44,7 +45,7 @@ class Render2D(Node):
 
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
-        video: str | None = Field("cartoon.mp4", description="MP4 in the run folder (null: none)")
+        video: str | None = Field(CARTOON_MP4, description="MP4 in the run folder (null: none)")
         frames_dir: str | None = Field(None, description="folder for PNG frames (null: none)")
         head_motion: bool = Field(True, description="apply the head's similarity to the picture")
 

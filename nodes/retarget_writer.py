@@ -26,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
+from nodes.io.run_folder import RETARGET_NPZ
 from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
 from nodes.retarget.port_types import DRIVING, HEAD, RIG
 from nodes.retarget.rig import Rig
@@ -47,7 +48,7 @@ class RetargetWriter(Node):
 
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
-        npz: str = Field("retarget.npz", description="arrays file in the run folder")
+        npz: str = Field(RETARGET_NPZ, description="arrays file in the run folder")
         csv: str | None = Field("displacements.csv", description="per-frame CSV (null: none)")
 
     frame = Input(FRAME, description="every frame (frames without points are invalid)")

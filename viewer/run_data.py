@@ -22,8 +22,18 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
+from nodes.io.run_folder import (
+    CAPTURE_NPZ,
+    CARTOON_MP4,
+    MANIFEST_JSON,
+    OVERLAY_MP4,
+    RETARGET_NPZ,
+    SOURCE_MP4,
+    TARGET3D_NPZ,
+)
+from nodes.io.run_folder import CaptureKeys as K
 
-KNOWN = ("capture.npz", "retarget.npz", "target3d.npz")
+KNOWN = (CAPTURE_NPZ, RETARGET_NPZ, TARGET3D_NPZ)
 
 
 class VideoFrames:
@@ -99,7 +109,7 @@ class RunData:
         """(T,) whether each frame has a face."""
         for arrays in (self.capture, self.target3d, self.retarget):
             if arrays is not None:
-                return np.asarray(arrays["valid"], bool)
+                return np.asarray(arrays[K.VALID], bool)
         return np.zeros(self.frames, bool)
 
     @property
@@ -114,18 +124,18 @@ class RunData:
         if self.capture is None:
             return {}
         out = {}
-        if "vertex_error" in self.capture:
-            out["error"] = self.capture["vertex_error"]
-        if "reprojection_error" in self.capture:
-            out["reprojection"] = self.capture["reprojection_error"]
-        vertices = self.capture.get("vertices3d", self.capture["vertices"])
+        if K.VERTEX_ERROR in self.capture:
+            out["error"] = self.capture[K.VERTEX_ERROR]
+        if K.REPROJECTION_ERROR in self.capture:
+            out["reprojection"] = self.capture[K.REPROJECTION_ERROR]
+        vertices = self.capture.get(K.VERTICES3D, self.capture[K.VERTICES])
         if self.first_valid is not None:
             out["displacement"] = np.linalg.norm(vertices - vertices[self.first_valid][None], axis=2)
-        if "visibility" in self.capture:
-            out["visibility"] = self.capture["visibility"]
-        if "feature_confidence" in self.capture:
-            confidence = np.full(self.capture["vertices"].shape[:2], np.nan, np.float32)
-            confidence[:, self.capture["feature_index"]] = self.capture["feature_confidence"]
+        if K.VISIBILITY in self.capture:
+            out["visibility"] = self.capture[K.VISIBILITY]
+        if K.FEATURE_CONFIDENCE in self.capture:
+            confidence = np.full(self.capture[K.VERTICES].shape[:2], np.nan, np.float32)
+            confidence[:, self.capture[K.FEATURE_INDEX]] = self.capture[K.FEATURE_CONFIDENCE]
             out["confidence"] = confidence
         return out
 
@@ -146,7 +156,7 @@ def _load_npz(path: Path) -> dict | None:
 
 
 def _manifest(folder: Path) -> dict:
-    path = folder / "manifest.json"
+    path = folder / MANIFEST_JSON
     if not path.is_file():
         return {}
     try:
@@ -156,14 +166,14 @@ def _manifest(folder: Path) -> dict:
 
 
 def _source_video(folder: Path, manifest: dict) -> tuple[Path | None, str]:
-    if (folder / "source.mp4").is_file():
-        return folder / "source.mp4", "source.mp4"
+    if (folder / SOURCE_MP4).is_file():
+        return folder / SOURCE_MP4, SOURCE_MP4
     for params in (manifest.get("params") or {}).values():
         video = params.get("path") if isinstance(params, dict) else None
         if isinstance(video, str) and Path(video).is_file():
             return Path(video), f"the input video {video}"
-    if (folder / "overlay.mp4").is_file():
-        return folder / "overlay.mp4", "overlay.mp4 (the mesh is drawn into it; no source.mp4)"
+    if (folder / OVERLAY_MP4).is_file():
+        return folder / OVERLAY_MP4, "overlay.mp4 (the mesh is drawn into it; no source.mp4)"
     return None, "no video of the source frames in the run"
 
 
@@ -183,11 +193,11 @@ def load_run(folder: str | Path) -> RunData:
     if all(a is None for a in arrays.values()):
         finished = (
             ""
-            if (folder / "manifest.json").is_file()
+            if (folder / MANIFEST_JSON).is_file()
             else "; there is no manifest.json either, so the run did not finish"
         )
         raise UserError(f"{folder}: none of {', '.join(KNOWN)} is there — nothing to show{finished}")
-    counts = {name: len(a["valid"]) for name, a in arrays.items() if a is not None and "valid" in a}
+    counts = {name: len(a[K.VALID]) for name, a in arrays.items() if a is not None and K.VALID in a}
     if len(set(counts.values())) > 1:
         raise UserError(
             f"{folder}: the files disagree on the number of frames "
@@ -199,12 +209,12 @@ def load_run(folder: str | Path) -> RunData:
             "has no 'valid' array; is it a nodeflow run?"
         )
     frames = next(iter(counts.values()))
-    capture = arrays["capture.npz"]
+    capture = arrays[CAPTURE_NPZ]
     if capture is not None and "vertices" not in capture:
         raise UserError(f"{folder / 'capture.npz'}: no vertices in it (no face was ever captured)")
-    time_s = next(a["time_s"] for a in arrays.values() if a is not None and "time_s" in a)
+    time_s = next(a[K.TIME_S] for a in arrays.values() if a is not None and K.TIME_S in a)
     fps = float(1.0 / np.median(np.diff(time_s))) if len(time_s) > 1 and np.all(np.diff(time_s) > 0) else 30.0
-    run = RunData(folder, frames, fps, capture, arrays["retarget.npz"], arrays["target3d.npz"])
+    run = RunData(folder, frames, fps, capture, arrays[RETARGET_NPZ], arrays[TARGET3D_NPZ])
     manifest = _manifest(folder)
     if capture is not None:
         path, run.source_note = _source_video(folder, manifest)
@@ -212,6 +222,6 @@ def load_run(folder: str | Path) -> RunData:
         run.source_is_input = run.source_note.startswith("the input video")
         if path is None:
             run.notes.append(run.source_note)
-    if (folder / "cartoon.mp4").is_file():
-        run.cartoon = VideoFrames(folder / "cartoon.mp4")
+    if (folder / CARTOON_MP4).is_file():
+        run.cartoon = VideoFrames(folder / CARTOON_MP4)
     return run

@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from nodeflow.errors import UserError
+from nodes.io.run_folder import CaptureKeys as K
 from nodes.pyvista_backend import add_face, polydata
 from viewer.run_data import RunData
 
@@ -79,7 +80,7 @@ class CapturePanel(ImagePanel):
 
     def __init__(self, pv: Any, plotter: Any, run: RunData, scalars: str | None):
         capture = run.capture
-        vertices = capture["vertices"]
+        vertices = capture[K.VERTICES]
         size = (
             run.source.size
             if run.source is not None
@@ -87,9 +88,9 @@ class CapturePanel(ImagePanel):
         )
         super().__init__(pv, plotter, run.source, size, "capture")
         self.run, self.vertices = run, vertices
-        self.features = capture["feature_index"] if "feature_index" in capture else np.arange(0)
+        self.features = capture[K.FEATURE_INDEX] if K.FEATURE_INDEX in capture else np.arange(0)
         first = vertices[run.first_valid] if run.first_valid is not None else np.zeros_like(vertices[0])
-        self.mesh = polydata(_plane_points(np.nan_to_num(first), 1.0), capture["triangles"])
+        self.mesh = polydata(_plane_points(np.nan_to_num(first), 1.0), capture[K.TRIANGLES])
         self.values = run.capture_scalars.get(scalars) if scalars else None
         if self.values is not None:
             self.mesh.point_data[scalars] = np.nan_to_num(self.values[0], nan=0.0)
@@ -131,7 +132,7 @@ class CapturePanel(ImagePanel):
         }
 
     def show(self, t: int) -> None:
-        self.show_image(int(self.run.capture["frame_index"][t]) if self.run.source_is_input else t)
+        self.show_image(int(self.run.capture[K.FRAME_INDEX][t]) if self.run.source_is_input else t)
         valid = bool(self.run.valid[t])
         if valid:
             self.mesh.points = _plane_points(self.vertices[t], 1.0)
@@ -183,9 +184,9 @@ class Capture3DPanel:
 
     def __init__(self, pv: Any, plotter: Any, run: RunData):
         capture = run.capture
-        self.run, self.vertices = run, capture["vertices3d"]
+        self.run, self.vertices = run, capture[K.VERTICES3D]
         first = np.nan_to_num(self.vertices[run.first_valid or 0])
-        self.mesh = polydata(first * [1, -1, -1], capture["triangles"])
+        self.mesh = polydata(first * [1, -1, -1], capture[K.TRIANGLES])
         self.values = capture.get("reprojection_error")
         if self.values is not None:
             self.mesh.point_data["reprojection"] = np.nan_to_num(self.values[0])
@@ -237,7 +238,7 @@ class TrajectoryChart:
 
     def pick(self, vertex: int) -> None:
         capture = self.run.capture
-        source = capture["vertices3d"] if "vertices3d" in capture else capture["vertices"]
+        source = capture[K.VERTICES3D] if "vertices3d" in capture else capture[K.VERTICES]
         vertex = int(np.clip(vertex, 0, source.shape[1] - 1))
         self.vertex = vertex
         track = source[:, vertex].astype(np.float64)
@@ -391,7 +392,7 @@ class Scene:
         """The capture vertex nearest to a picked scene point (capture panel coordinates), if any."""
         if self.run.capture is None or not self.run.valid[self.frame]:
             return None
-        xy = self.run.capture["vertices"][self.frame]
+        xy = self.run.capture[K.VERTICES][self.frame]
         gap = np.linalg.norm(xy - [point[0], -point[1]], axis=1)
         return int(np.nanargmin(gap))
 

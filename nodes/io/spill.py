@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from nodes.io.run_folder import FrameKeys
+
 CHUNK_ROWS = 256
 
 
@@ -103,10 +105,11 @@ class FrameLog:
 
     def arrays(self, timestamps: bool = False) -> dict[str, np.ndarray]:
         """``valid``, ``frame_index`` (T,) int64, ``time_s`` (T,) float64 and, asked, ``timestamp_us``."""
-        out = {"valid": self.valid, "frame_index": np.array([r[0] for r in self._rows], np.int64),
-               "time_s": np.array([r[1] for r in self._rows], np.float64)}
+        out = {FrameKeys.VALID: self.valid,
+               FrameKeys.FRAME_INDEX: np.array([r[0] for r in self._rows], np.int64),
+               FrameKeys.TIME_S: np.array([r[1] for r in self._rows], np.float64)}
         if timestamps:
-            out["timestamp_us"] = np.array([r[2] for r in self._rows], np.int64)
+            out[FrameKeys.TIMESTAMP_US] = np.array([r[2] for r in self._rows], np.int64)
         return out
 
 
