@@ -14,7 +14,14 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodes.capture.folds import folded, limit_step
 from nodes.capture.mesh_model import MeshModel
-from nodes.capture.photometric import Reference, data_cost, data_terms, frame_stack, residual_scale
+from nodes.capture.photometric import (
+    DATA_TERMS,
+    Reference,
+    data_cost,
+    data_terms,
+    frame_stack,
+    residual_scale,
+)
 from nodes.types import Frame
 
 
@@ -130,14 +137,16 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     x_prev = np.asarray(x_prev, np.float64)
     u = model.bandwidth
 
+    term = DATA_TERMS[params.data_term]
+    smoothness, trace = model.smoothness(params.smoothness)
+
     def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
-        cost, grad, blocks, seen = data_terms(model, refs, stack, pos, params.data_term, params.photometric,
+        cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, params.photometric,
                                               params.robust, occlusion, prior)
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
-            trace = model.harmonic_trace if params.smoothness == "harmonic" else model.smooth_trace
             scale = params.lam * max(float(bands[u].mean()), 1e-12) / trace
-            sc, sg, smooth = model.smoothness(pos, x_prev, params.smoothness, params.eps)
+            sc, sg, smooth = smoothness(pos, x_prev, params.eps)
             cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
         nonlocal anchor_scale
         if anchor_scale < 0:
@@ -159,8 +168,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     candidates = [np.asarray(s, np.float64) for s in starts]
     stack = frame_stack(frame, search_box(candidates + [x_prev], frame.shape))
     if len(candidates) > 1:
-        x = min(candidates, key=lambda c: data_cost(refs, stack, c, params.data_term, params.photometric,
-                                                    prior))
+        x = min(candidates, key=lambda c: data_cost(refs, stack, c, term, params.photometric, prior))
     else:
         x = candidates[0]
     if params.fold_free and folded(x, triangles, areas, ratio).any() \
@@ -168,7 +176,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
     x = x.copy()
     occlusion = None
-    if params.occlusion > 0 and params.data_term == "per_pixel":
+    if params.occlusion > 0 and term.occlusion:
         occlusion = (params.occlusion, residual_scale(refs, stack, x, params.photometric, prior))
     cost, grad, bands, seen = evaluate(x)
     mu = 1e-3

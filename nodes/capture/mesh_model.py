@@ -7,6 +7,8 @@ Laplacian of the deformation from the reference, zero on affine motion).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import solveh_banded
@@ -107,24 +109,28 @@ class MeshModel:
         out[self.order] = x
         return out
 
-    def smoothness(self, x: np.ndarray, x_prev: np.ndarray, form: str,
-                   eps: float) -> tuple[float, np.ndarray, np.ndarray]:
-        """Cost, gradient (n,) and Gauss–Newton Hessian (band storage) of E_smooth at (V, 2) positions.
+    def smooth_harmonic(self, x: np.ndarray, x_prev: np.ndarray,
+                        eps: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """E_smooth ``harmonic``: the interior deformation from the reference, the boundary's motion.
 
-        ``harmonic`` measures the interior deformation from the mesh's reference
-        and the boundary motion from ``x_prev``; the other forms the motion from
-        ``x_prev``.
+        Returns cost, gradient (n,) and Gauss–Newton Hessian (band storage) at
+        (V, 2) positions; ``eps`` is unused (the signature of every form).
         """
-        if form == "harmonic":
-            r1 = self.harmonic @ (x - self.mesh.vertices).ravel()
-            r2 = self.boundary_umbrella @ (x - x_prev).ravel()
-            grad = self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
-            return float(r1 @ r1 + r2 @ r2), grad, self.harmonic_bands
+        r1 = self.harmonic @ (x - self.mesh.vertices).ravel()
+        r2 = self.boundary_umbrella @ (x - x_prev).ravel()
+        grad = self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
+        return float(r1 @ r1 + r2 @ r2), grad, self.harmonic_bands
+
+    def smooth_vector(self, x: np.ndarray, x_prev: np.ndarray,
+                      eps: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """E_smooth ``vector``: the umbrella form of eq. 4 on the motion from ``x_prev``."""
+        r = self.umbrella @ (x - x_prev).ravel()
+        return float(r @ r), self.umbrella.T @ r, self.umbrella_bands
+
+    def smooth_eq4(self, x: np.ndarray, x_prev: np.ndarray,
+                   eps: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """E_smooth ``eq4``: eq. 4 as written (norms smoothed by ``eps`` px) on the motion from x_prev."""
         d = x - x_prev
-        flat = d.ravel()
-        if form == "vector":
-            r = self.umbrella @ flat
-            return float(r @ r), self.umbrella.T @ r, self.umbrella_bands
         diff = d[self.edge_i] - d[self.edge_j]
         norm = np.sqrt((diff**2).sum(1) + eps**2)
         nv = self.mesh.n_vertices
@@ -135,3 +141,19 @@ class MeshModel:
         vals = np.stack([unit[:, 0], unit[:, 1], -unit[:, 0], -unit[:, 1]], 1)
         jac = sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(nv, self.n))
         return float(r @ r), jac.T @ r, self.to_bands(jac.T @ jac)
+
+    def smoothness(self, form: str) -> tuple[Callable[[np.ndarray, np.ndarray, float],
+                                                      tuple[float, np.ndarray, np.ndarray]], float]:
+        """The smoothness form ``form`` (a bound method of :data:`SMOOTHNESS`) and its mean Hessian
+        diagonal (what ``lam`` is relative to)."""
+        method, trace = SMOOTHNESS[form]
+        return getattr(self, method), getattr(self, trace)
+
+
+SMOOTHNESS: dict[str, tuple[str, str]] = {
+    "harmonic": ("smooth_harmonic", "harmonic_trace"),
+    "vector": ("smooth_vector", "smooth_trace"),
+    "eq4": ("smooth_eq4", "smooth_trace"),
+}
+"""The smoothness forms by name: (MeshModel method, the attribute holding its Hessian's mean
+diagonal). A new one is a method, an entry here and a value of ``LMParams.smoothness``."""

@@ -10,6 +10,7 @@ optional global gain and bias and a Huber weight.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -167,23 +168,82 @@ def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool,
     return ref.intensity - (gain * value + bias), gain
 
 
-def _residual_cost(ref: Reference, r: np.ndarray, kind: str) -> float:
-    """E_data of one reference from its per-pixel residuals (N,), for each data term."""
-    if kind == "triangle_sum":
-        rt = (ref.sum_matrix @ r) * ref.triangle_scale
-        return float(rt @ rt)
-    if kind == "normalised":
-        return float(r @ r - ((ref.sum_matrix @ r) ** 2 / np.maximum(ref.table.counts, 1)).sum())
+def _pixel_cost(ref: Reference, r: np.ndarray) -> float:
     return float(r @ r)
 
 
-def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, kind: str, photometric: bool,
+def _pixel_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
+    gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
+    blocks = _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
+    return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), blocks
+
+
+def _sum_cost(ref: Reference, r: np.ndarray) -> float:
+    rt = (ref.sum_matrix @ r) * ref.triangle_scale
+    return float(rt @ rt)
+
+
+def _sum_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
+    ut = _per_vertex(ref.bary_matrix @ g, f) * ref.triangle_scale
+    rt = (ref.sum_matrix @ r) * ref.triangle_scale
+    return -ut * rt[:, None], ut[:, :, None] * ut[:, None, :]
+
+
+def _normalised_cost(ref: Reference, r: np.ndarray) -> float:
+    return float(r @ r - ((ref.sum_matrix @ r) ** 2 / np.maximum(ref.table.counts, 1)).sum())
+
+
+def _normalised_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
+    gt, blocks = _pixel_terms(ref, r, g, f)
+    u_sum = _per_vertex(ref.bary_matrix @ g, f)
+    n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
+    blocks -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
+    gt += u_sum * ((ref.sum_matrix @ r) / n_t)[:, None]
+    return gt, blocks
+
+
+@dataclass(frozen=True)
+class DataTerm:
+    """A photometric data term: a variant of the mesh tracker, chosen once (``LMParams.data_term``).
+
+    Attributes
+    ----------
+    cost : callable (Reference, r (N,)) -> float
+        E_data of one reference from its per-pixel residuals.
+    terms : callable (Reference, r (N,), g (N, 2), F) -> (gradient (F, 6), blocks (F, 6, 6))
+        Per-triangle gradient and Gauss–Newton blocks (dof order 2k + axis) from
+        the residuals and the image gradients (gain applied).
+    per_pixel : bool
+        Whether its residuals are per pixel, so per-pixel robust weights
+        (Huber) apply.
+    occlusion : bool
+        Whether the per-triangle Cauchy weights of occlusion handling apply
+        (they replace the cost with their own).
+    """
+
+    cost: Callable[[Reference, np.ndarray], float]
+    terms: Callable[[Reference, np.ndarray, np.ndarray, int], tuple[np.ndarray, np.ndarray]]
+    per_pixel: bool
+    occlusion: bool
+
+
+DATA_TERMS: dict[str, DataTerm] = {
+    "per_pixel": DataTerm(_pixel_cost, _pixel_terms, per_pixel=True, occlusion=True),
+    "triangle_sum": DataTerm(_sum_cost, _sum_terms, per_pixel=False, occlusion=False),
+    "normalised": DataTerm(_normalised_cost, _normalised_terms, per_pixel=True, occlusion=False),
+}
+"""The data terms by name: ``per_pixel`` (Sibbing et al.), ``triangle_sum`` (the paper, eqs. 2–3),
+``normalised`` (per pixel after subtracting each triangle's mean). A new one is a ``DataTerm`` here
+and a value of ``LMParams.data_term``."""
+
+
+def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, term: DataTerm, photometric: bool,
               prior: np.ndarray | None = None) -> float:
     """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
     cost = 0.0
     for ref in refs:
         s = stack.sample(ref.table.warp(x))[:, :1].astype(np.float64)
-        cost += _residual_cost(ref, _photometric_residual(ref, s, photometric, prior)[0], kind)
+        cost += term.cost(ref, _photometric_residual(ref, s, photometric, prior)[0])
     return cost
 
 
@@ -196,7 +256,7 @@ def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, phot
 
 
 def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np.ndarray,
-               kind: str, photometric: bool, robust: float = 0.0,
+               term: DataTerm, photometric: bool, robust: float = 0.0,
                occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None
                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
     """Cost, gradient (n,), per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions.
@@ -219,7 +279,7 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
         r, gain = _photometric_residual(ref, s, photometric, prior)
         g = gain * s[:, 1:]
         robust_cost = None
-        if occlusion is not None and kind == "per_pixel":
+        if occlusion is not None and term.occlusion:
             c, sigma = occlusion
             n_t = np.maximum(ref.table.counts, 1)
             z2 = np.bincount(ref.table.triangle, weights=r * r, minlength=f) / (n_t * sigma**2)
@@ -227,24 +287,12 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
             robust_cost = float((n_t * sigma**2 * c**2 * np.log1p(z2 / c**2)).sum())
             w = np.sqrt(visibility)[ref.table.triangle]
             g, r = g * w[:, None], r * w
-        if kind == "triangle_sum":
-            ut = _per_vertex(ref.bary_matrix @ g, f) * ref.triangle_scale
-            rt = (ref.sum_matrix @ r) * ref.triangle_scale
-            blocks += ut[:, :, None] * ut[:, None, :]
-            gt = -ut * rt[:, None]
-        else:
-            if robust > 0:
-                scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
-                w = np.sqrt(np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12)))
-                g, r = g * w[:, None], r * w
-            gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
-            blocks += _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
-            gt = -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f)
-            if kind == "normalised":
-                u_sum = _per_vertex(ref.bary_matrix @ g, f)
-                n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
-                blocks -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
-                gt += u_sum * ((ref.sum_matrix @ r) / n_t)[:, None]
-        cost += _residual_cost(ref, r, kind) if robust_cost is None else robust_cost
+        if robust > 0 and term.per_pixel:
+            scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
+            w = np.sqrt(np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12)))
+            g, r = g * w[:, None], r * w
+        gt, more = term.terms(ref, r, g, f)
+        blocks += more
+        cost += term.cost(ref, r) if robust_cost is None else robust_cost
         grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
     return cost, grad, blocks, visibility

@@ -78,12 +78,12 @@ def test_eq4_gradient_matches_finite_differences(scene):
     model = MeshModel(mesh)
     d = np.random.default_rng(2).normal(0, 0.5, (mesh.n_vertices, 2))
     origin = np.zeros_like(d)
-    cost, grad, _ = model.smoothness(d, origin, "eq4", 0.05)
+    cost, grad, _ = model.smooth_eq4(d, origin, 0.05)
     e = 1e-6
     for k in (0, 7, 101):
         dd = d.copy().ravel()
         dd[k] += e
-        num = (model.smoothness(dd.reshape(-1, 2), origin, "eq4", 0.05)[0] - cost) / e
+        num = (model.smooth_eq4(dd.reshape(-1, 2), origin, 0.05)[0] - cost) / e
         assert abs(num - 2 * grad[k]) < 1e-3 * max(1.0, abs(num))
 
 
