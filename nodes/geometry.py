@@ -30,3 +30,14 @@ def project_with_jacobian(p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.
     uv = h[:, :2] / z
     jac = (p[None, :2, :3] - uv[:, :, None] * p[None, 2:3, :3]) / z[:, :, None]
     return uv, jac
+
+
+def rms_radius(points: np.ndarray) -> float:
+    """Root-mean-square distance of (N, 2) points from their centroid, px (the size of a face's points)."""
+    p = np.asarray(points, np.float64)
+    return float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+
+def median_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Median distance between corresponding (N, 2) points, px (robust to a few that are far off)."""
+    return float(np.median(np.linalg.norm(np.asarray(a, np.float64) - b, axis=1)))

@@ -49,6 +49,7 @@ from nodes.asm.detect import FaceDetector
 from nodes.asm.fit import fit_asm, start_shape
 from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
 from nodes.asm.track import fit_tracked
+from nodes.geometry import median_distance, rms_radius
 from nodes.markup import load_markup
 from nodes.types import CONFIDENCE, FRAME, POINTS, Frame
 
@@ -147,9 +148,8 @@ class LandmarkAnchor(Node):
             return None
         fit = fit_asm(self._model, frame.gray_u8, start_shape(self._model, found[0]))
         points = self._debiased(self._selection @ fit.points)
-        radius = float(np.sqrt(((anchor - anchor.mean(axis=0)) ** 2).sum(axis=1).mean()))
-        gap = float(np.median(np.linalg.norm(points - anchor, axis=1)))
-        return (fit, points) if gap > self.params.max_gap * radius else None
+        gap = median_distance(points, anchor)
+        return (fit, points) if gap > self.params.max_gap * rms_radius(anchor) else None
 
     def process(self, timestamp: int, frame: Frame, points: np.ndarray | None = None,
                 init: np.ndarray | None = None) -> dict[str, Any] | None:

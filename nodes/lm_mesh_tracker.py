@@ -62,6 +62,7 @@ from nodes.capture.keyframes import KeyframeSet
 from nodes.capture.lm import LMParams, track_frame
 from nodes.capture.mesh_model import MeshModel
 from nodes.capture.photometric import Reference, make_reference
+from nodes.geometry import median_distance, rms_radius
 from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
 
@@ -70,10 +71,6 @@ def vertex_visibility(mesh: Mesh, triangle_visibility: np.ndarray) -> np.ndarray
     corners = mesh.triangles.ravel()
     total = np.bincount(corners, weights=np.repeat(triangle_visibility, 3), minlength=mesh.n_vertices)
     return (total / np.maximum(np.bincount(corners, minlength=mesh.n_vertices), 1)).astype(np.float32)
-
-
-def _rms_radius(points: np.ndarray) -> float:
-    return float(np.sqrt(((points - points.mean(axis=0)) ** 2).sum(axis=1).mean()))
 
 
 class LMMeshTracker(Node):
@@ -109,10 +106,9 @@ class LMMeshTracker(Node):
 
     def _trustworthy(self, x: np.ndarray, anchor: np.ndarray, seen: np.ndarray | None) -> bool:
         """Whether the mesh may become a keyframe: on the landmark estimate and uncovered."""
-        features = x[self._model.mesh.feature_index]
-        gap = float(np.median(np.linalg.norm(features - anchor, axis=1)))
+        gap = median_distance(x[self._model.mesh.feature_index], anchor)
         visible = seen is None or float(np.mean(seen >= 0.5)) > 0.75
-        return visible and gap < self.params.keyframe_agreement * _rms_radius(np.asarray(anchor, np.float64))
+        return visible and gap < self.params.keyframe_agreement * rms_radius(anchor)
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh, guess: np.ndarray | None = None,
                 prev_frame: Frame | None = None,

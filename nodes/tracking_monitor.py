@@ -46,7 +46,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 from nodes.capture.folds import folded
-from nodes.geometry import signed_areas
+from nodes.geometry import median_distance, rms_radius, signed_areas
 from nodes.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 
 
@@ -127,10 +127,8 @@ class TrackingMonitor(Node):
         if p.folds and folded(vertices, mesh.triangles, self._areas).any():
             return "folded triangle"
         if anchor is not None and len(anchor) == len(mesh.feature_index):
-            a = np.asarray(anchor, np.float64)
-            radius = float(np.sqrt(((a - a.mean(axis=0)) ** 2).sum(axis=1).mean()))
-            gap = float(np.median(np.linalg.norm(vertices[mesh.feature_index] - a, axis=1)))
-            if gap > p.max_disagreement * radius:
+            gap = median_distance(vertices[mesh.feature_index], anchor)
+            if gap > p.max_disagreement * rms_radius(anchor):
                 return "tracked features and landmark fit disagree"
         if anchor_score is not None and anchor_score > p.max_anchor_score:
             return "no face under the mesh (landmark fit score)"

@@ -22,6 +22,7 @@ from nodes.capture.photometric import (
     frame_stack,
     residual_scale,
 )
+from nodes.geometry import rms_radius
 from nodes.types import Frame
 
 
@@ -161,7 +162,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     anchor_scale, width, slack = 0.0, 1.0, 0.0
     if anchor is not None and params.anchor_weight > 0:
         anchor = np.asarray(anchor, np.float64)
-        radius = float(np.sqrt(((anchor - anchor.mean(axis=0)) ** 2).sum(axis=1).mean()))
+        radius = rms_radius(anchor)
         width, slack = params.anchor_width * radius, params.anchor_slack * radius
         anchor_scale = -1.0  # set from the data curvature at the start (below), then kept
     triangles, areas, ratio = model.mesh.triangles, model.reference_areas, params.min_area_ratio
