@@ -27,7 +27,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
@@ -36,6 +36,7 @@ from nodes.geometry import project
 from nodes.occluder import HandOccluder
 from nodes.stereo.render import Fragments
 from nodes.stereo.synthetic import (
+    SceneParams,
     StereoScene,
     StereoTruth,
     TurnMotion,
@@ -87,27 +88,13 @@ class SyntheticFace3D(Source):
 
     cacheable = False
 
-    class Params(BaseModel):
-        model_config = ConfigDict(extra="forbid")
-        model: str = Field("default", description="'default' (stylised head) or a Surrey Face Model .npz")
-        image: str = Field("astronaut", description="face photo for the texture ('astronaut' or a path)")
-        landmarks: str | None = Field(None, description="the photo's iBUG-68 landmarks (default: beside it)")
-        frames: int = Field(120, ge=1, description="clip length, frames")
-        width: int = Field(640, ge=64, description="frame width, px")
-        height: int = Field(480, ge=64, description="frame height, px")
-        focal: float = Field(800.0, gt=0, description="focal length, px")
-        distance: float = Field(600.0, gt=100, description="camera to face centre, mm")
-        fps: float = Field(30.0, gt=0, description="frame rate, frames/s")
-        expression: float = Field(1.0, ge=0, description="expression amplitude multiplier")
+    class Params(SceneParams):
         yaw_deg: float = Field(30.0, ge=0, description="head turn (yaw) amplitude, degrees")
         pitch_deg: float = Field(15.0, ge=0, description="head nod (pitch) amplitude, degrees")
-        head_mm: float = Field(8.0, ge=0, description="head translation amplitude, mm")
         occluder: bool = Field(False, description="a textured hand crosses the mouth and a cheek")
         light: bool = Field(False, description="a light moving over the face and a 20 % gain ramp")
         jpeg_quality: int | None = Field(None, ge=5, le=100, description="JPEG-compress every frame "
                                          "(with a small width/height/focal: a low-resolution clip)")
-        noise: float = Field(1.0, ge=0, description="Gaussian noise sigma, gray levels")
-        seed: int = Field(0, description="noise seed")
 
     frame = Output(FRAME, "the rendered frame")
     truth = Output(Value(VisibleTruth), "maps frame-0 points to this frame; which are visible")

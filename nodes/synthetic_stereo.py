@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
@@ -30,6 +30,7 @@ from nodes.face_images import load_face
 from nodes.geometry import project
 from nodes.stereo.port_types import CALIBRATION
 from nodes.stereo.synthetic import (
+    SceneParams,
     StereoMotion,
     StereoScene,
     StereoTruth,
@@ -45,26 +46,12 @@ class SyntheticStereo(Source):
 
     cacheable = False
 
-    class Params(BaseModel):
-        model_config = ConfigDict(extra="forbid")
-        model: str = Field("default", description="'default' (stylised head) or a Surrey Face Model .npz")
-        image: str = Field("astronaut", description="face photo for the texture ('astronaut' or a path)")
-        landmarks: str | None = Field(None, description="the photo's iBUG-68 landmarks (default: beside it)")
-        frames: int = Field(120, ge=1, description="clip length, frames")
-        width: int = Field(640, ge=64, description="frame width, px")
-        height: int = Field(480, ge=64, description="frame height, px")
-        focal: float = Field(800.0, gt=0, description="focal length, px")
-        distance: float = Field(600.0, gt=100, description="camera to face centre, mm")
+    class Params(SceneParams):
         baseline: float = Field(80.0, gt=0, description="distance between the cameras, mm")
-        fps: float = Field(30.0, gt=0, description="frame rate, frames/s")
-        expression: float = Field(1.0, ge=0, description="expression amplitude multiplier")
         head_deg: float = Field(4.0, ge=0, description="head rotation amplitude, degrees")
-        head_mm: float = Field(8.0, ge=0, description="head translation amplitude, mm")
         right_gain: float = Field(0.85, gt=0, description="right camera's gain relative to the left")
         right_offset: float = Field(10.0, description="right camera's offset, gray levels")
         exposure_drift: float = Field(0.06, ge=0, le=0.5, description="relative gain swing over the clip")
-        noise: float = Field(1.0, ge=0, description="Gaussian noise sigma, gray levels")
-        seed: int = Field(0, description="noise seed")
         calibration_file: str | None = Field(
             "calibration.yaml", description="where to write the rig (null: no)"
         )

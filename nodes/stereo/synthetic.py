@@ -21,6 +21,7 @@ from functools import cached_property
 import cv2
 import numpy as np
 import triangle
+from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial.transform import Rotation
 
 from nodeflow.errors import UserError
@@ -30,6 +31,25 @@ from nodes.retarget.head3d import stylised_head
 from nodes.retarget.rbf import MultiquadricRBF
 from nodes.stereo.calibration import StereoCalibration
 from nodes.stereo.render import Fragments, perspective_weights, rasterise, shade
+
+
+class SceneParams(BaseModel):
+    """What every synthetic 3D-face clip is set by: the face, the camera, the clip (node params base)."""
+
+    model_config = ConfigDict(extra="forbid")
+    model: str = Field("default", description="'default' (stylised head) or a Surrey Face Model .npz")
+    image: str = Field("astronaut", description="face photo for the texture ('astronaut' or a path)")
+    landmarks: str | None = Field(None, description="the photo's iBUG-68 landmarks (default: beside it)")
+    frames: int = Field(120, ge=1, description="clip length, frames")
+    width: int = Field(640, ge=64, description="frame width, px")
+    height: int = Field(480, ge=64, description="frame height, px")
+    focal: float = Field(800.0, gt=0, description="focal length, px")
+    distance: float = Field(600.0, gt=100, description="camera to face centre, mm")
+    fps: float = Field(30.0, gt=0, description="frame rate, frames/s")
+    expression: float = Field(1.0, ge=0, description="expression amplitude multiplier")
+    head_mm: float = Field(8.0, ge=0, description="head translation amplitude, mm")
+    noise: float = Field(1.0, ge=0, description="Gaussian noise sigma, gray levels")
+    seed: int = Field(0, description="noise seed")
 
 
 @dataclass(frozen=True)
