@@ -61,7 +61,7 @@ from nodeflow.ports import Input, Output, Value
 from nodes.capture.keyframes import KeyframeSet
 from nodes.capture.lm import LMParams, track_frame
 from nodes.capture.mesh_model import MeshModel
-from nodes.capture.photometric import Reference, make_reference
+from nodes.capture.photometric import DATA_TERMS, Reference, make_reference
 from nodes.geometry import median_distance, rms_radius
 from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
@@ -96,6 +96,7 @@ class LMMeshTracker(Node):
                         "only with occlusion handling")
 
     def open(self) -> None:
+        self._term = DATA_TERMS[self.params.data_term]
         self.reset()
 
     def reset(self) -> None:
@@ -119,6 +120,7 @@ class LMMeshTracker(Node):
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
                 or len(prev_vertices) != mesh.n_vertices:
             self._model = MeshModel(mesh)
+            self._smoothness = self._model.smoothness(p.smoothness)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step, p.min_gradient)
             self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
             self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
@@ -150,7 +152,8 @@ class LMMeshTracker(Node):
         if anchor_confidence is not None and len(anchor_confidence) == len(mesh.feature_index):
             trust = np.asarray(anchor_confidence, np.float64)
             weights = trust if weights is None else weights * trust
-        x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights, prior)
+        x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights, prior,
+                                    self._term, self._smoothness)
         self._before_prev = x_prev
         if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):
             self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,

@@ -7,6 +7,7 @@ starting points with damped Gauss–Newton steps solved in band storage.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -16,6 +17,7 @@ from nodes.capture.folds import folded, limit_step
 from nodes.capture.mesh_model import MeshModel
 from nodes.capture.photometric import (
     DATA_TERMS,
+    DataTerm,
     Reference,
     data_cost,
     data_terms,
@@ -118,7 +120,9 @@ def search_box(positions: list[np.ndarray], shape: tuple[int, int]) -> tuple[int
 def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: list[np.ndarray],
                 x_prev: np.ndarray, params: LMParams,
                 anchor: np.ndarray | None = None, anchor_weights: np.ndarray | None = None,
-                prior: np.ndarray | None = None) -> tuple[np.ndarray, float, np.ndarray | None]:
+                prior: np.ndarray | None = None, term: DataTerm | None = None,
+                smoothness: tuple[Callable, float] | None = None
+                ) -> tuple[np.ndarray, float, np.ndarray | None]:
     """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``, folding no triangle.
 
     Returns (positions, final cost, per-triangle visibility (F,) in [0, 1]
@@ -129,7 +133,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     of this frame, adds :func:`anchor_term` on the feature vertices (each
     scaled by ``anchor_weights`` (H,), when given); ``prior`` (F,), the
     triangles' visibility on the previous frame, keeps covered pixels out of
-    the gain and bias fit. Every
+    the gain and bias fit. ``term`` and ``smoothness`` (the bound form and its
+    trace, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
+    once by the caller; by default looked up from ``params``. Every
     step is limited (:func:`~nodes.capture.folds.limit_step`) so that no
     triangle shrinks below ``min_area_ratio`` of its reference area: a start
     that folds is replaced by the step towards it from ``x_prev``, so a
@@ -138,8 +144,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     x_prev = np.asarray(x_prev, np.float64)
     u = model.bandwidth
 
-    term = DATA_TERMS[params.data_term]
-    smoothness, trace = model.smoothness(params.smoothness)
+    term = DATA_TERMS[params.data_term] if term is None else term
+    smooth, trace = model.smoothness(params.smoothness) if smoothness is None else smoothness
 
     def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
         cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, params.photometric,
@@ -147,8 +153,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         bands = model.blocks_to_bands(blocks)
         if params.lam > 0:
             scale = params.lam * max(float(bands[u].mean()), 1e-12) / trace
-            sc, sg, smooth = smoothness(pos, x_prev, params.eps)
-            cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * smooth
+            sc, sg, sh = smooth(pos, x_prev, params.eps)
+            cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * sh
         nonlocal anchor_scale
         if anchor_scale < 0:
             anchor_scale = params.anchor_weight * max(float(bands[u].mean()), 1e-12)
