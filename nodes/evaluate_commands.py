@@ -20,7 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from nodeflow.errors import EXIT_OK, UserError
-from nodes.evaluation.reference import ReferenceError, ReferenceScore, load_reference, score_capture
+from nodes.evaluation.reference import (
+    ReferenceError,
+    ReferenceScore,
+    load_reference,
+    per_frame_json,
+    percent,
+    score_capture,
+)
 from nodes.io.run_folder import CAPTURE_NPZ, MANIFEST_JSON
 from nodes.io.run_folder import CaptureKeys as K
 from nodes.markup import load_markup
@@ -95,8 +102,6 @@ def plot_score(score: ReferenceScore, title: str, path: Path) -> None:
     plt.close(fig)
 
 
-def _jsonable(x: np.ndarray) -> list:
-    return [None if not np.isfinite(v) else round(float(v), 5) for v in x]
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -104,19 +109,17 @@ def _evaluate(args: argparse.Namespace) -> int:
     reference = args.reference or _clip_reference(run_dir)
     score = score_run(run_dir, reference, args.markup)
     summary = score.summary()
-    report = {"reference": str(reference), "summary": summary, "nme": _jsonable(score.capture),
-              "trackers_nme": _jsonable(score.trackers), "valid": score.valid.tolist()}
+    report = {"reference": str(reference), "summary": summary, "nme": per_frame_json(score.capture),
+              "trackers_nme": per_frame_json(score.trackers), "valid": score.valid.tolist()}
     (run_dir / "reference_score.json").write_text(json.dumps(report, indent=1))
     if not args.no_plot:
         plot_score(score, f"{run_dir.name} against {reference.name}", run_dir / "reference_nme.png")
 
-    def pct(v: float | None) -> str:
-        return "n/a" if v is None else f"{100 * v:.2f} %"
 
     print(f"{run_dir}: {summary['valid_frames']} of {summary['frames']} frames valid "
           f"({summary['missed_face_frames']} with a face marked invalid)")
-    print(f"  NME against the trackers' mean: mean {pct(summary['nme_mean'])}, median "
-          f"{pct(summary['nme_median'])}, p95 {pct(summary['nme_p95'])}, worst valid frame "
-          f"{pct(summary['nme_max'])}")
-    print(f"  the trackers against each other: mean {pct(summary['trackers_nme_mean'])}")
+    print(f"  NME against the trackers' mean: mean {percent(summary['nme_mean'])}, median "
+          f"{percent(summary['nme_median'])}, p95 {percent(summary['nme_p95'])}, worst valid frame "
+          f"{percent(summary['nme_max'])}")
+    print(f"  the trackers against each other: mean {percent(summary['trackers_nme_mean'])}")
     return EXIT_OK

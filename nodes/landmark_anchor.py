@@ -3,17 +3,14 @@
 Tracking alone (LK + particle filter + LM) accumulates its errors over a clip;
 on real video it leaves the face. This node fits the Active Shape Model on
 every ``every``-th frame, started from the frontal mean shape posed by the
-similarity onto the tracked points (:func:`nodes.asm.track.fit_tracked`): an
+similarity onto the previous fit (:func:`nodes.asm.track.fit_tracked`): an
 estimate that does not drift, since each frame's search starts afresh and
-only the pose is carried over. The particle filter takes it as a second
-observation and the mesh tracker as a soft constraint on the feature
-vertices; the tracking monitor compares it with the tracked mesh.
-
-The chain starts each search from the previous fit's pose, not from the
-tracker's points, so the estimate is independent of the tracker's errors;
-every ``check_every``-th frame a face detection near it (a cascade on that
-region only) checks the chain, which restarts from the detection's fit when
-the two disagree.
+only the pose is carried over, and that does not share the tracker's errors
+(``start: tracked`` poses it on this frame's LK points instead). The mesh
+tracker takes it as a soft constraint on the feature vertices; the tracking
+monitor compares it with the tracked mesh. Every ``check_every``-th frame a
+face detection near it (a cascade on that region only) checks the chain,
+which restarts from the detection's fit when the two disagree.
 
 ``variant: none`` emits nothing: the paper's pure tracking (for ablations).
 On a frame with ``init`` points (a detection, or a file's points) the anchor
@@ -98,11 +95,8 @@ class LandmarkAnchor(Node):
         self._turn_points = [entries.index(30), entries.index(36), entries.index(45)]
         self._contour = np.array([g == self.params.contour for g in markup.group_of_points()])
         self._model = ASMModel.load(self.params.model) if self.params.variant == "asm" else None
-        self._detector = FaceDetector()
-        self._count = 0
-        self._offset: np.ndarray | None = None
-        self._fit0: np.ndarray | None = None
-        self._previous: np.ndarray | None = None
+        self._detector = FaceDetector() if self._model is not None and self.params.check_every else None
+        self.reset()
 
     def cache_token(self) -> str:
         """The model file (the code is in the cache key already)."""
@@ -110,6 +104,9 @@ class LandmarkAnchor(Node):
 
     def reset(self) -> None:
         self._count = 0
+        self._offset: np.ndarray | None = None
+        self._fit0: np.ndarray | None = None
+        self._previous: np.ndarray | None = None
 
     def _confidence(self, points: np.ndarray) -> np.ndarray:
         """(H,) float32: 1, and ``1 / (1 + (turn / turn_scale)⁴)`` for the contour points.
@@ -173,7 +170,7 @@ class LandmarkAnchor(Node):
         pose_on = points if self.params.start == "tracked" or self._previous is None else self._previous
         fit = fit_tracked(self._model, frame.gray_u8, pose_on, self._selection)
         anchor = self._debiased(self._selection @ fit.points)
-        if self.params.check_every and self._count % self.params.check_every == 0:
+        if self._detector is not None and self._count % self.params.check_every == 0:
             checked = self._detection_fit(frame, anchor)
             if checked is not None:
                 fit, anchor = checked

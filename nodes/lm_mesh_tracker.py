@@ -122,8 +122,9 @@ class LMMeshTracker(Node):
             self._model = MeshModel(mesh)
             self._smoothness = self._model.smoothness(p.smoothness)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step, p.min_gradient)
-            self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
-            self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
+            if p.reference == "keyframes":
+                self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
+                self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
             self._before_prev = None
             out: dict[str, Any] = {"vertices": mesh.vertices.copy(), "residual": 0.0}
             if p.occlusion > 0:

@@ -31,15 +31,17 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.capture.folds import folded
-from nodes.evaluation.reference import ReferenceError, load_reference, score_capture
+from nodes.evaluation.reference import (
+    ReferenceError,
+    load_reference,
+    per_frame_json,
+    percent,
+    score_capture,
+)
 from nodes.geometry import signed_areas
 from nodes.io.run_folder import METRICS_JSON
 from nodes.markup import load_markup
 from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
-
-
-def _jsonable(values: np.ndarray) -> list:
-    return [None if not np.isfinite(v) else round(float(v), 5) for v in values]
 
 
 class ReferenceMetrics(Node):
@@ -97,17 +99,14 @@ class ReferenceMetrics(Node):
             "nme": {"mean": s["nme_mean"], "median": s["nme_median"], "p95": s["nme_p95"],
                     "max": s["nme_max"]},
             "trackers_nme": {"mean": s["trackers_nme_mean"], "median": s["trackers_nme_median"]},
-            "per_frame_nme": _jsonable(score.capture),
+            "per_frame_nme": per_frame_json(score.capture),
             "reference": str(Path(self.params.reference)),
         }
         self._points = []
         if self.run.out_dir is not None:
             self.run.output_path(self.params.path).write_text(json.dumps(doc, indent=2))
 
-        def pct(v: float | None) -> str:
-            return "n/a" if v is None else f"{100 * v:.2f} %"
-
         self.run.report.append(
-            f"reference: NME mean {pct(s['nme_mean'])}, p95 {pct(s['nme_p95'])}, worst valid frame "
-            f"{pct(s['nme_max'])} (the trackers against each other {pct(s['trackers_nme_mean'])}); "
+            f"reference: NME mean {percent(s['nme_mean'])}, p95 {percent(s['nme_p95'])}, worst valid frame "
+            f"{percent(s['nme_max'])} (the trackers against each other {percent(s['trackers_nme_mean'])}); "
             f"{s['valid_frames']} of {s['frames']} frames valid, {self._folded} with a folded triangle")

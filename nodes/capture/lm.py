@@ -73,7 +73,6 @@ class LMParams(BaseModel):
                           "(pixels that do not match — teeth, silhouette — weigh less); 0: least squares")
 
 
-
 def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: float,
                 width: float, weights: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
     """Cost, gradient (n,) and Gauss–Newton diagonal (n,) of the anchor term at (V, 2) positions.

@@ -137,3 +137,13 @@ def score_capture(points: np.ndarray, valid: np.ndarray, reference: Reference,
     a, b = reference.landmarks
     trackers = nme(np.einsum("hk,tkd->thd", markup.select(np.eye(68), np.float64), a), b, markup)
     return ReferenceScore(capture, trackers, valid, np.isfinite(mean).all(axis=(1, 2)))
+
+
+def per_frame_json(values: np.ndarray) -> list:
+    """(T,) values as a JSON-ready list, ``None`` where undefined (JSON has no NaN)."""
+    return [None if not np.isfinite(v) else round(float(v), 5) for v in values]
+
+
+def percent(value: float | None) -> str:
+    """A summary NME as text: ``3.49 %``, or ``n/a`` when undefined."""
+    return "n/a" if value is None else f"{100 * value:.2f} %"
