@@ -23,9 +23,11 @@ from nodeflow.errors import NodeFailed
 from nodeflow.node import Node, RunContext, Source
 from nodeflow.profile import Profiler
 from nodeflow.runtime import (
+    InputRule,
+    OutputCheck,
+    SourceCheck,
     StaticStore,
     Stepper,
-    check_output,
     close_nodes,
     instantiate,
     open_node,
@@ -46,18 +48,6 @@ class Stream:
 
     def __len__(self) -> int:
         return len(self.timestamps)
-
-
-def _held(stream: Stream, timestamps: list[int], initial: Any) -> list[Any]:
-    """Per timestamp, the stream's latest value at or before it (``initial`` before any)."""
-    held, value, j = [], initial, 0
-    n = len(stream.timestamps)
-    for t in timestamps:
-        while j < n and stream.timestamps[j] <= t:
-            value = stream.values[j]
-            j += 1
-        held.append(value)
-    return held
 
 
 @dataclass
@@ -210,7 +200,7 @@ class BatchRunner:
         out = {(node.id, p): Stream() for p in ports}
         ticks = out[(node.id, "")] = Stream()
         stats = self.profiler.node(node.id, node.type_name)
-        last = None
+        check = SourceCheck(self.graph, node, self.strict)
         it = iter(node.packets())
         while True:
             t0 = time.perf_counter_ns()
@@ -219,22 +209,13 @@ class BatchRunner:
             except StopIteration:
                 break
             except Exception as exc:
-                raise NodeFailed(node.id, node.type_name, last, exc) from exc
+                raise NodeFailed(node.id, node.type_name, check.last, exc) from exc
             stats.add(time.perf_counter_ns() - t0)
-            ts, values = int(item[0]), item[1]
-            if last is not None and ts <= last:
-                raise NodeFailed(node.id, node.type_name, ts, ValueError(
-                    f"timestamp {ts} came after {last}; a source's timestamps must increase"))
-            last = ts
+            ts, values = check.packet(item)
             ticks.timestamps.append(ts)
             ticks.values.append(None)
             for port, value in values.items():
-                if port not in ports:
-                    raise NodeFailed(node.id, node.type_name, ts, KeyError(
-                        f"packets() yielded an undeclared output '{port}'"))
                 if value is not None:
-                    if self.strict or not out[(node.id, port)].timestamps:
-                        check_output(self.graph, node, port, value, ts)
                     out[(node.id, port)].timestamps.append(ts)
                     out[(node.id, port)].values.append(value)
         return out
@@ -242,35 +223,26 @@ class BatchRunner:
     def _run_whole(self, node: Node, streams: dict[tuple[str, str], Stream],
                    all_ts: list[int]) -> dict[tuple[str, str], Stream]:
         cn = self.graph.nodes[node.id]
-        now = {p: e for p, e in cn.inputs.items() if not e.latest}
-        required = [(p, e) for p, e in now.items() if not cn.cls.input_ports[p].optional]
-        optional = [(p, e) for p, e in now.items() if cn.cls.input_ports[p].optional]
-        if required:
-            sets = [set(streams[(e.src, e.src_port)].timestamps) for _, e in required]
-            timestamps = sorted(set.intersection(*sets))
-        elif optional:
-            timestamps = sorted(set().union(*(streams[(e.src, e.src_port)].timestamps
-                                              for _, e in optional)))
-        else:
-            timestamps = list(all_ts)
-        inputs: dict[str, list[Any]] = {}
-        for port, e in now.items():
-            lookup = streams[(e.src, e.src_port)].by_timestamp()
-            inputs[port] = [lookup.get(t) for t in timestamps]
-        for port, e in cn.inputs.items():
-            if e.latest:
-                inputs[port] = _held(streams[(e.src, e.src_port)], timestamps, e.initial)
-        keep = [i for i, _ in enumerate(timestamps)
-                if all(inputs[p][i] is not None for p, e in cn.inputs.items()
-                       if e.latest and not cn.cls.input_ports[p].optional)]
-        if len(keep) < len(timestamps):
-            timestamps = [timestamps[i] for i in keep]
-            inputs = {p: [v[i] for i in keep] for p, v in inputs.items()}
-        for port, decl in cn.cls.input_ports.items():
-            if port not in inputs and decl.optional:
-                inputs[port] = [None] * len(timestamps)
+        slots = slot_map(self.graph)
+        rule = InputRule(self.graph, node.id, slots)
+        lookups = [(slots[(e.src, e.src_port)], streams[(e.src, e.src_port)].by_timestamp())
+                   for e in cn.inputs.values()]
+        values: dict[int, Any] = {}
+        timestamps: list[int] = []
+        inputs: dict[str, list[Any]] = {port: [] for port in cn.cls.input_ports}
+        for ts in all_ts:
+            for slot, lookup in lookups:
+                values[slot] = lookup.get(ts)
+            kwargs = rule.inputs_at(values)
+            rule.advance(values)
+            if kwargs is None:
+                continue
+            timestamps.append(ts)
+            for port, value in kwargs.items():
+                inputs[port].append(value)
         stats = self.profiler.node(node.id, node.type_name)
         if cn.cls.overrides_batch():
+            check = OutputCheck(self.graph, node, self.strict, what="process_batch()")
             t0 = time.perf_counter_ns()
             try:
                 result = node.process_batch(timestamps, inputs)
@@ -278,12 +250,17 @@ class BatchRunner:
                 raise NodeFailed(node.id, node.type_name, None, exc) from exc
             stats.add(time.perf_counter_ns() - t0, frames=len(timestamps))
             stats.vectorised = True
-            for port, values in result.items():
-                if port not in cn.cls.output_ports or len(values) != len(timestamps):
-                    raise NodeFailed(node.id, node.type_name, None, ValueError(
-                        f"process_batch() returned '{port}' with {len(values)} values for "
-                        f"{len(timestamps)} timestamps (or an undeclared port)"))
+            for port, values_of_port in result.items():
+                if port not in cn.cls.output_ports:
+                    check.value(port, None, 0)
+                if len(values_of_port) != len(timestamps):
+                    raise check.fail(None, ValueError(
+                        f"process_batch() returned '{port}' with {len(values_of_port)} values "
+                        f"for {len(timestamps)} timestamps"))
+                for ts, value in zip(timestamps, values_of_port, strict=False):
+                    check.value(port, value, ts)
         else:
+            check = OutputCheck(self.graph, node, self.strict)
             result = {p: [None] * len(timestamps) for p in cn.cls.output_ports}
             clock = time.perf_counter_ns
             for i, ts in enumerate(timestamps):
@@ -293,24 +270,15 @@ class BatchRunner:
                 except Exception as exc:
                     raise NodeFailed(node.id, node.type_name, ts, exc) from exc
                 stats.add(clock() - t0)
-                if out:
-                    if not isinstance(out, dict) or not set(out) <= set(result):
-                        raise NodeFailed(node.id, node.type_name, ts, TypeError(
-                            "process() must return a dict of declared output ports or None"))
-                    for port, value in out.items():
-                        result[port][i] = value
+                for port, value in check.result(out, ts).items():
+                    result[port][i] = value
         produced = {}
-        for port, values in result.items():
-            stream = Stream()
-            for ts, value in zip(timestamps, values, strict=True):
+        for port in cn.cls.output_ports:
+            stream = produced[(node.id, port)] = Stream()
+            for ts, value in zip(timestamps, result.get(port, ()), strict=False):
                 if value is not None:
-                    if self.strict or not stream.timestamps:
-                        check_output(self.graph, node, port, value, ts)
                     stream.timestamps.append(ts)
                     stream.values.append(value)
-            produced[(node.id, port)] = stream
-        for port in cn.cls.output_ports:
-            produced.setdefault((node.id, port), Stream())
         return produced
 
     def _run_loop(self, unit: list[str], streams: dict[tuple[str, str], Stream],

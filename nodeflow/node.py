@@ -19,7 +19,9 @@ Lifecycle, driven by the scheduler:
 ``reset()``
     forget temporal state (stateful nodes override it).
 ``close()``
-    once at the end, also after an error or Ctrl-C: flush files here.
+    once at the end, also after an error or Ctrl-C: flush files here. Both
+    schedulers close exactly the nodes whose ``open()`` returned; a node whose
+    ``open()`` raises cleans up after itself.
 
 Examples
 --------

@@ -16,14 +16,13 @@ loops, so both modes share one definition of what a node sees.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 from nodeflow.errors import NodeFailed, UserError
 from nodeflow.node import Node, RunContext
 from nodeflow.profile import NodeStats, Profiler
-from nodeflow.validate import CompiledGraph, Edge
+from nodeflow.validate import CompiledGraph
 
 
 def instantiate(graph: CompiledGraph, run: RunContext) -> dict[str, Node]:
@@ -96,26 +95,164 @@ def slot_map(graph: CompiledGraph) -> dict[tuple[str, str], int]:
     return slots
 
 
-@dataclass
-class _Plan:
-    node: Node
-    stats: NodeStats
-    required: list[tuple[str, int]]
-    optional: list[tuple[str, int]]
-    back: list[tuple[str, int]]
-    latest: list[tuple[str, int, int, bool]]
-    outputs: dict[str, int]
-    unconnected: list[str]
-    unchecked: set[str] = field(default_factory=set)
+class InputRule:
+    """The framework's one trigger rule for one node, with its latest and back-edge state.
+
+    Both schedulers ask it, per timestamp, whether the node runs and with
+    which inputs (see the module docstring for the rule). ``values`` is the
+    run's slot list at that timestamp (``None`` where a port emitted nothing).
+
+    Parameters
+    ----------
+    graph : CompiledGraph
+    node_id : str
+    slots : dict of (node, port) to int
+        Where each output port's packet lives in the slot list.
+    """
+
+    def __init__(self, graph: CompiledGraph, node_id: str, slots: dict[tuple[str, str], int]):
+        cn = graph.nodes[node_id]
+        self.required: list[tuple[str, int]] = []
+        self.optional: list[tuple[str, int]] = []
+        self.latest: list[tuple[str, int, bool]] = []
+        self.back: list[tuple[str, int]] = []
+        self._latest_initial: list[Any] = []
+        self._back_initial: list[Any] = []
+        for port, edge in cn.inputs.items():
+            slot = slots[(edge.src, edge.src_port)]
+            if edge.latest:
+                self.latest.append((port, slot, cn.cls.input_ports[port].optional))
+                self._latest_initial.append(edge.initial)
+            elif edge.back_edge:
+                self.back.append((port, slot))
+                self._back_initial.append(edge.initial)
+            elif cn.cls.input_ports[port].optional:
+                self.optional.append((port, slot))
+            else:
+                self.required.append((port, slot))
+        self.unconnected = [port for port, decl in cn.cls.input_ports.items()
+                            if port not in cn.inputs and decl.optional]
+        self.held: list[Any] = []
+        self.prev: list[Any] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """Back edges and latest inputs deliver their initial values again."""
+        self.held = list(self._latest_initial)
+        self.prev = list(self._back_initial)
+
+    def inputs_at(self, values: Sequence[Any]) -> dict[str, Any] | None:
+        """The node's inputs at this timestamp, or None if it does not run."""
+        kwargs: dict[str, Any] = {}
+        for name, slot in self.required:
+            value = values[slot]
+            if value is None:
+                return None
+            kwargs[name] = value
+        if self.optional:
+            present = bool(self.required)
+            for name, slot in self.optional:
+                value = values[slot]
+                present = present or value is not None
+                kwargs[name] = value
+            if not present:
+                return None
+        for index, (name, slot, optional) in enumerate(self.latest):
+            value = values[slot]
+            if value is None:
+                value = self.held[index]
+                if value is None and not optional:
+                    return None
+            kwargs[name] = value
+        for name in self.unconnected:
+            kwargs[name] = None
+        for index, (name, _) in enumerate(self.back):
+            kwargs[name] = self.prev[index]
+        return kwargs
+
+    def advance(self, values: Sequence[Any]) -> None:
+        """Remember this timestamp's packets for latest inputs and back edges."""
+        for index, (_, slot, _) in enumerate(self.latest):
+            if values[slot] is not None:
+                self.held[index] = values[slot]
+        for index, (_, slot) in enumerate(self.back):
+            if values[slot] is not None:
+                self.prev[index] = values[slot]
 
 
-def check_output(graph: CompiledGraph, node: Node, port: str, value: Any,
-                 timestamp: int | None) -> None:
-    """Raise NodeFailed if ``value`` does not fit the declared type of ``node.port``."""
-    reason = graph.nodes[node.id].cls.output_ports[port].type.check(value)
-    if reason:
-        raise NodeFailed(node.id, node.type_name, timestamp,
-                         TypeError(f"output '{port}' does not match its declared type: {reason}"))
+class OutputCheck:
+    """The framework's one check of what a node emits, for both schedulers.
+
+    Every emitted value is checked against its port's declared type the first
+    time the port emits (every time with ``strict``).
+
+    Parameters
+    ----------
+    graph : CompiledGraph
+    node : Node
+    strict : bool
+    what : str
+        The method that produced the values, for messages.
+    """
+
+    def __init__(self, graph: CompiledGraph, node: Node, strict: bool, what: str = "process()"):
+        self.node = node
+        self.ports = graph.nodes[node.id].cls.output_ports
+        self.strict = strict
+        self.what = what
+        self.unchecked = set(self.ports)
+
+    def fail(self, timestamp: int | None, exc: Exception) -> NodeFailed:
+        return NodeFailed(self.node.id, self.node.type_name, timestamp, exc)
+
+    def result(self, result: Any, timestamp: int) -> dict[str, Any]:
+        """``result`` of one timestamp as ``{port: value}``, checked (None → empty)."""
+        if result is None:
+            return {}
+        if not isinstance(result, dict):
+            raise self.fail(timestamp, TypeError(
+                f"{self.what} must return a dict of output ports or None, "
+                f"got {type(result).__name__}"))
+        for port, value in result.items():
+            self.value(port, value, timestamp)
+        return result
+
+    def value(self, port: str, value: Any, timestamp: int) -> None:
+        """Check one emitted value of ``port``."""
+        decl = self.ports.get(port)
+        if decl is None:
+            raise self.fail(timestamp, KeyError(
+                f"{self.what} returned an undeclared output '{port}'; outputs are "
+                f"{', '.join(self.ports) or 'none'}"))
+        if value is not None and (self.strict or port in self.unchecked):
+            reason = decl.type.check(value)
+            if reason:
+                raise self.fail(timestamp, TypeError(
+                    f"output '{port}' does not match its declared type: {reason}"))
+            self.unchecked.discard(port)
+
+
+class SourceCheck:
+    """Checks a source's packets: ``(timestamp, {port: value})`` pairs, timestamps increasing."""
+
+    def __init__(self, graph: CompiledGraph, node: Node, strict: bool):
+        self.outputs = OutputCheck(graph, node, strict, what="packets()")
+        self.last: int | None = None
+
+    def packet(self, item: Any) -> tuple[int, dict[str, Any]]:
+        """The checked packet as ``(timestamp, {port: value})``."""
+        fail = self.outputs.fail
+        if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[1], dict)):
+            raise fail(self.last, TypeError("packets() must yield (timestamp, {port: value}) pairs"))
+        try:
+            ts = int(item[0])
+        except (TypeError, ValueError) as exc:
+            raise fail(self.last, TypeError(f"timestamp {item[0]!r} is not an integer")) from exc
+        if self.last is not None and ts <= self.last:
+            raise fail(ts, ValueError(
+                f"timestamp {ts} came after {self.last}; a source's timestamps must increase"))
+        self.last = ts
+        return ts, self.outputs.result(item[1], ts)
 
 
 class Stepper:
@@ -136,116 +273,32 @@ class Stepper:
 
     def __init__(self, graph: CompiledGraph, instances: dict[str, Node], node_ids: list[str],
                  slots: dict[tuple[str, str], int], profiler: Profiler, strict: bool = False):
-        self.graph = graph
-        self.strict = strict
-        self.back_edges: list[Edge] = []
-        self._back_src: list[int] = []
-        self.latest_edges: list[Edge] = []
-        self._latest_src: list[int] = []
-        self.plans: list[_Plan] = []
+        self.plans: list[tuple[Node, InputRule, OutputCheck, NodeStats, dict[str, int]]] = []
         for nid in node_ids:
-            cn = graph.nodes[nid]
             node = instances[nid]
-            required, optional, back, latest = [], [], [], []
-            for port, edge in cn.inputs.items():
-                if edge.latest:
-                    slot = slots[(edge.src, edge.src_port)]
-                    latest.append((port, slot, len(self.latest_edges),
-                                   cn.cls.input_ports[port].optional))
-                    self.latest_edges.append(edge)
-                    self._latest_src.append(slot)
-                elif edge.back_edge:
-                    back.append((port, len(self.back_edges)))
-                    self.back_edges.append(edge)
-                    self._back_src.append(slots[(edge.src, edge.src_port)])
-                elif cn.cls.input_ports[port].optional:
-                    optional.append((port, slots[(edge.src, edge.src_port)]))
-                else:
-                    required.append((port, slots[(edge.src, edge.src_port)]))
-            for port, decl in cn.cls.input_ports.items():
-                if port not in cn.inputs and decl.optional:
-                    optional.append((port, -1))
-            outputs = {port: slots[(nid, port)] for port in cn.cls.output_ports}
-            self.plans.append(_Plan(
-                node, profiler.node(nid, cn.cls.type_name), required,
-                [o for o in optional if o[1] >= 0], back, latest, outputs,
-                [o[0] for o in optional if o[1] < 0], set(outputs),
-            ))
-        self.prev: list[Any] = []
-        self.held: list[Any] = []
-        self.reset()
+            outputs = {port: slots[(nid, port)] for port in graph.nodes[nid].cls.output_ports}
+            self.plans.append((node, InputRule(graph, nid, slots), OutputCheck(graph, node, strict),
+                               profiler.node(nid, node.type_name), outputs))
 
     def reset(self) -> None:
         """Back edges and latest inputs deliver their initial values again."""
-        self.prev = [e.initial for e in self.back_edges]
-        self.held = [e.initial for e in self.latest_edges]
+        for _, rule, _, _, _ in self.plans:
+            rule.reset()
 
     def step(self, timestamp: int, values: list[Any]) -> None:
         """Run the nodes for ``timestamp``, reading and writing ``values`` in place."""
         clock = time.perf_counter_ns
-        for plan in self.plans:
-            kwargs: dict[str, Any] = {}
-            runnable = True
-            for name, slot in plan.required:
-                value = values[slot]
-                if value is None:
-                    runnable = False
-                    break
-                kwargs[name] = value
-            if not runnable:
+        for node, rule, check, stats, outputs in self.plans:
+            kwargs = rule.inputs_at(values)
+            if kwargs is None:
                 continue
-            if plan.optional:
-                present = bool(plan.required)
-                for name, slot in plan.optional:
-                    value = values[slot]
-                    present = present or value is not None
-                    kwargs[name] = value
-                if not present:
-                    continue
-            for name, slot, index, optional in plan.latest:
-                value = values[slot]
-                if value is None:
-                    value = self.held[index]
-                    if value is None and not optional:
-                        runnable = False
-                        break
-                kwargs[name] = value
-            if not runnable:
-                continue
-            for name in plan.unconnected:
-                kwargs[name] = None
-            for name, index in plan.back:
-                kwargs[name] = self.prev[index]
-            node = plan.node
             t0 = clock()
             try:
                 result = node.process(timestamp, **kwargs)
             except Exception as exc:
                 raise NodeFailed(node.id, node.type_name, timestamp, exc) from exc
-            plan.stats.add(clock() - t0)
-            if result:
-                self._store(plan, result, timestamp, values)
-        for index, slot in enumerate(self._back_src):
-            value = values[slot]
-            if value is not None:
-                self.prev[index] = value
-        for index, slot in enumerate(self._latest_src):
-            value = values[slot]
-            if value is not None:
-                self.held[index] = value
-
-    def _store(self, plan: _Plan, result: Any, timestamp: int, values: list[Any]) -> None:
-        node = plan.node
-        if not isinstance(result, dict):
-            raise NodeFailed(node.id, node.type_name, timestamp, TypeError(
-                f"process() must return a dict of output ports or None, got {type(result).__name__}"))
-        for port, value in result.items():
-            slot = plan.outputs.get(port)
-            if slot is None:
-                raise NodeFailed(node.id, node.type_name, timestamp, KeyError(
-                    f"process() returned an undeclared output '{port}'; outputs are "
-                    f"{', '.join(plan.outputs) or 'none'}"))
-            if value is not None and (self.strict or port in plan.unchecked):
-                check_output(self.graph, node, port, value, timestamp)
-                plan.unchecked.discard(port)
-            values[slot] = value
+            stats.add(clock() - t0)
+            for port, value in check.result(result, timestamp).items():
+                values[outputs[port]] = value
+        for _, rule, _, _, _ in self.plans:
+            rule.advance(values)

@@ -15,14 +15,13 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
-from nodeflow.errors import NodeFailed
 from nodeflow.flow import LimitedFeed, PulledFeed
 from nodeflow.node import Node, RunContext, Source
 from nodeflow.profile import Profiler
 from nodeflow.runtime import (
+    SourceCheck,
     StaticStore,
     Stepper,
-    check_output,
     close_nodes,
     instantiate,
     open_node,
@@ -61,6 +60,7 @@ class StreamRunner:
         inner = [nid for nid in graph.nodes if not graph.nodes[nid].cls.is_source]
         self.stepper = Stepper(graph, self.instances, inner, self.slots, self.profiler, strict)
         self.feeds: list[Any] = []
+        self.opened: list[Node] = []
         self.timestamps_done = 0
 
     def total(self) -> int | None:
@@ -78,6 +78,7 @@ class StreamRunner:
         statics = StaticStore()
         for nid in self.graph.nodes:
             open_node(self.graph, self.instances, statics, nid)
+            self.opened.append(self.instances[nid])
         for nid in self.graph.sources:
             source = self.instances[nid]
             assert isinstance(source, Source)
@@ -100,12 +101,12 @@ class StreamRunner:
         out_slots = {name: slots[ref] for name, ref in graph.outputs.items()}
         source_ports = {nid: {p: slots[(nid, p)] for p in graph.nodes[nid].cls.output_ports}
                         for nid in graph.sources}
-        unchecked = {(nid, p) for nid, ports in source_ports.items() for p in ports}
         n_slots = len(slots)
         try:
             self._open()
+            checks = [SourceCheck(graph, self.instances[feed.node_id], self.strict)
+                      for feed in self.feeds]
             heads: dict[int, Any] = {}
-            last_ts: dict[str, int] = {}
             live = list(range(len(self.feeds)))
             clock = time.perf_counter_ns
             while True:
@@ -115,7 +116,7 @@ class StreamRunner:
                         if item is None:
                             live.remove(i)
                         else:
-                            heads[i] = self._checked(self.feeds[i].node_id, item, last_ts)
+                            heads[i] = checks[i].packet(item)
                 if not heads:
                     break
                 t0 = clock()
@@ -123,15 +124,8 @@ class StreamRunner:
                 values: list[Any] = [None] * n_slots
                 taken = [i for i, h in heads.items() if h[0] == ts]
                 for i in taken:
-                    nid = self.feeds[i].node_id
-                    ports = source_ports[nid]
+                    ports = source_ports[self.feeds[i].node_id]
                     for port, value in heads.pop(i)[1].items():
-                        if port not in ports:
-                            raise NodeFailed(nid, graph.nodes[nid].cls.type_name, ts, KeyError(
-                                f"packets() yielded an undeclared output '{port}'"))
-                        if value is not None and (self.strict or (nid, port) in unchecked):
-                            check_output(graph, self.instances[nid], port, value, ts)
-                            unchecked.discard((nid, port))
                         values[ports[port]] = value
                 self.stepper.step(ts, values)
                 for i in taken:
@@ -148,24 +142,6 @@ class StreamRunner:
         for feed in self.feeds:
             feed.stop()
         try:
-            close_nodes(self.instances.values(), raise_close_errors)
+            close_nodes(self.opened, raise_close_errors)
         finally:
             self.profiler.finish()
-
-    def _checked(self, node_id: str, item: Any, last_ts: dict[str, int]) -> tuple[int, dict]:
-        node_type = self.graph.nodes[node_id].cls.type_name
-        if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[1], dict)):
-            raise NodeFailed(node_id, node_type, None, TypeError(
-                "packets() must yield (timestamp, {port: value}) pairs"))
-        ts, outputs = item
-        try:
-            ts = int(ts)
-        except (TypeError, ValueError) as exc:
-            raise NodeFailed(node_id, node_type, None, TypeError(
-                f"timestamp {item[0]!r} is not an integer")) from exc
-        previous = last_ts.get(node_id)
-        if previous is not None and ts <= previous:
-            raise NodeFailed(node_id, node_type, ts, ValueError(
-                f"timestamp {ts} came after {previous}; a source's timestamps must increase"))
-        last_ts[node_id] = ts
-        return ts, outputs

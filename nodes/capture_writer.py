@@ -143,8 +143,6 @@ class CaptureWriter(Node):
             self._overlay.write(img, frame.index, frame.fps)
 
     def close(self) -> None:
-        if getattr(self, "_vertices", None) is None:
-            return
         try:
             self._overlay.close()
             self._source.close()
@@ -170,4 +168,3 @@ class CaptureWriter(Node):
             self._vertices.close()
             for rows in self._optional.values():
                 rows.close()
-            self._vertices = None

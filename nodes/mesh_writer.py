@@ -75,14 +75,11 @@ class Mesh3DWriter(Node):
                 write_obj(path, vertices, target.triangles)
 
     def close(self) -> None:
-        if getattr(self, "_frames", None) is None:
-            return
         try:
             if self._target is not None and len(self._log):
                 self._finish(self._target)
         finally:
             self._frames.close()
-            self._frames = None
 
     def _finish(self, target: Target3D) -> None:
         p = self.params

@@ -61,7 +61,6 @@ class Metrics(Node):
         self._visible, self._hidden = ErrorHistogram(), ErrorHistogram()
         self._per_frame: list[float] = []
         self._iod: list[float] = []
-        self._open = True
 
     def _far_vertices(self, mesh: Mesh) -> np.ndarray:
         ref = mesh.vertices.astype(np.float64)
@@ -128,9 +127,6 @@ class Metrics(Node):
         return out
 
     def close(self) -> None:
-        if not getattr(self, "_open", False):
-            return
-        self._open = False
         s = self.summary()
         if self.run.out_dir is not None:
             self.run.output_path(self.params.path).write_text(json.dumps(s, indent=2))

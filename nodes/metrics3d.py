@@ -46,7 +46,6 @@ class Metrics3D(Node):
         self._errors = ErrorHistogram(0.001, 200.0)
         self._reprojection = ErrorHistogram(0.0005, 50.0)
         self._reprojection_sum, self._reprojection_n, self._frames = 0.0, 0, 0
-        self._open = True
 
     def process(
         self,
@@ -80,9 +79,6 @@ class Metrics3D(Node):
         return out
 
     def close(self) -> None:
-        if not getattr(self, "_open", False):
-            return
-        self._open = False
         s = self.summary()
         if self.run.out_dir is not None:
             self.run.output_path(self.params.path).write_text(json.dumps(s, indent=2))

@@ -84,7 +84,7 @@ class ReferenceMetrics(Node):
             self._folded += int(folded(vertices, mesh.triangles, self._areas[1]).any())
 
     def close(self) -> None:
-        if not getattr(self, "_valid", None):
+        if not self._valid:
             return
         points, valid = np.stack(self._points), np.asarray(self._valid)
         if len(points) != self._reference.frames:

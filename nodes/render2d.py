@@ -79,5 +79,4 @@ class Render2D(Node):
         return {"image": image}
 
     def close(self) -> None:
-        if getattr(self, "_writer", None) is not None:
-            self._writer.close()
+        self._writer.close()

@@ -76,8 +76,7 @@ class Render3D(Node):
         return {"image": image}
 
     def close(self) -> None:
-        if getattr(self, "_writer", None) is not None:
-            self._writer.close()
-        if getattr(self, "_plotter", None) is not None:
+        self._writer.close()
+        if self._plotter is not None:
             self._plotter.close()
             self._plotter = None

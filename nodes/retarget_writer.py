@@ -96,8 +96,6 @@ class RetargetWriter(Node):
             self._csv.writerow([frame.index, f"{frame.time_s:.6f}", int(valid), *cells])
 
     def close(self) -> None:
-        if getattr(self, "_points", None) is None:
-            return
         try:
             if self._csv_file is not None:
                 self._csv_file.close()
@@ -111,4 +109,3 @@ class RetargetWriter(Node):
         finally:
             self._points.close()
             self._heads.close()
-            self._points = None

@@ -77,10 +77,7 @@ class SideBySide(Node):
             self._rows.append(cv2.resize(row, half, interpolation=cv2.INTER_AREA))
 
     def close(self) -> None:
-        if getattr(self, "_writer", None) is None:
-            return
         self._writer.close()
-        self._writer = None
         if self.params.sheet and self._rows:
             width = max(r.shape[1] for r in self._rows)
             rows = [np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0)), constant_values=255)

@@ -139,7 +139,31 @@ class StaticScale(Node):
         return {"y": x * self.static["factor"]}
 
 
-TEST_NODES = [StaticScale, Sum2, Ticks, Counted, FailAt, Points, Mesh3, Stateful, BadOutput]
+LIFECYCLE: list[tuple[str, str]] = []
+
+
+class Lifecycle(Node):
+    """Passes ``x`` through and records its ``open``/``close`` calls in LIFECYCLE."""
+
+    class Params(BaseModel):
+        fail_open: bool = False
+
+    x = Input(Array((...,), "float64"))
+    y = Output(Array((...,), "float64"))
+
+    def open(self):
+        LIFECYCLE.append(("open", self.id))
+        if self.params.fail_open:
+            raise RuntimeError("cannot open")
+
+    def process(self, timestamp, x):
+        return {"y": x}
+
+    def close(self):
+        LIFECYCLE.append(("close", self.id))
+
+
+TEST_NODES = [Lifecycle, StaticScale, Sum2, Ticks, Counted, FailAt, Points, Mesh3, Stateful, BadOutput]
 
 
 @pytest.fixture
@@ -154,6 +178,7 @@ def registry() -> Registry:
 @pytest.fixture(autouse=True)
 def _reset_executions():
     EXECUTIONS.clear()
+    LIFECYCLE.clear()
     yield
 
 

@@ -10,7 +10,7 @@ from nodeflow.cache import Cache
 from nodeflow.errors import NodeFailed
 from nodeflow.stream import StreamRunner
 
-from .conftest import EXECUTIONS
+from .conftest import EXECUTIONS, LIFECYCLE
 
 MIXED = """
     nodes:
@@ -137,3 +137,68 @@ def test_failing_node_in_batch_names_id_and_timestamp(load, write):
     with pytest.raises(NodeFailed) as info:
         BatchRunner(graph).run()
     assert info.value.node_id == "bad" and info.value.timestamp == 7
+
+
+LIFE_CHAIN = """
+    nodes:
+      src: {type: Ticks, params: {timestamps: [0, 1, 2]}}
+      first: {type: Lifecycle, inputs: {x: src.value}}
+      second: {type: Lifecycle, params: {fail_open: FAIL}, inputs: {x: first.y}}
+      third: {type: Lifecycle, inputs: {x: second.y}}
+    outputs: {y: third.y}
+"""
+
+
+def _run_mode(graph, mode):
+    if mode == "stream":
+        list(StreamRunner(graph).run())
+    else:
+        BatchRunner(graph).run()
+
+
+@pytest.mark.parametrize("mode", ["stream", "batch"])
+def test_both_modes_open_and_close_every_node_once(load, write, mode):
+    _run_mode(load(write(LIFE_CHAIN.replace("FAIL", "false"))), mode)
+    opened = [nid for event, nid in LIFECYCLE if event == "open"]
+    closed = [nid for event, nid in LIFECYCLE if event == "close"]
+    assert opened == ["first", "second", "third"]
+    assert sorted(closed) == sorted(opened)
+
+
+@pytest.mark.parametrize("mode", ["stream", "batch"])
+def test_only_nodes_whose_open_returned_are_closed(load, write, mode):
+    graph = load(write(LIFE_CHAIN.replace("FAIL", "true")))
+    with pytest.raises(NodeFailed, match="second"):
+        _run_mode(graph, mode)
+    assert ("open", "third") not in LIFECYCLE
+    assert [nid for event, nid in LIFECYCLE if event == "close"] == ["first"]
+
+
+BAD_SOURCE_PACKETS = [
+    ("not a pair", "must yield"),
+    ((1.5j, {}), "is not an integer"),
+    ((0, {"nope": 1}), "undeclared output 'nope'"),
+]
+
+
+@pytest.mark.parametrize("mode", ["stream", "batch"])
+@pytest.mark.parametrize(("packet", "message"), BAD_SOURCE_PACKETS)
+def test_both_modes_check_source_packets_alike(load, write, registry, mode, packet, message):
+    from nodeflow.node import Source
+    from nodeflow.ports import Array, Output
+
+    class Odd(Source):
+        value = Output(Array(("N",), "float64"))
+
+        def packets(self):
+            yield packet
+
+    registry.register(Odd)
+    graph = load(write("""
+        nodes:
+          src: {type: Odd}
+          first: {type: Lifecycle, inputs: {x: src.value}}
+        outputs: {y: first.y}
+    """))
+    with pytest.raises(NodeFailed, match=message):
+        _run_mode(graph, mode)
