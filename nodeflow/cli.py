@@ -32,6 +32,7 @@ from nodeflow.errors import (
     EXIT_OK,
     EXIT_RUNTIME,
     NodeflowError,
+    is_message,
     suggest,
 )
 from nodeflow.executors import Task, exit_code, make_executor, run_tasks, write_summary
@@ -339,6 +340,9 @@ def main(argv: list[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as exc:
+        if is_message(exc):
+            print(f"error: {exc}", file=sys.stderr)
+            return getattr(exc, "exit_code", EXIT_RUNTIME)
         if args.debug:
             raise
         print(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)",

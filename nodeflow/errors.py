@@ -77,6 +77,27 @@ class UserError(NodeflowError):
     """
 
 
+_MESSAGE_ERRORS: list[type[BaseException]] = [UserError]
+
+
+def report_as_message(error: type[BaseException]) -> type[BaseException]:
+    """Declare that ``error`` (and its subclasses) is about the user's input.
+
+    Node packages call it for their libraries' own error classes (plain
+    ``ValueError`` subclasses that know nothing of the framework); nodes and
+    the CLI then report such an error as its message alone, with exit code 1
+    (or the error's ``exit_code``), instead of as an internal error.
+    """
+    if error not in _MESSAGE_ERRORS:
+        _MESSAGE_ERRORS.append(error)
+    return error
+
+
+def is_message(exc: BaseException) -> bool:
+    """Whether ``exc`` is reported as a plain message (see :func:`report_as_message`)."""
+    return isinstance(exc, tuple(_MESSAGE_ERRORS))
+
+
 class NodeFailed(NodeflowError):
     """A node raised while processing; carries the node id, its type and the timestamp."""
 
@@ -88,7 +109,7 @@ class NodeFailed(NodeflowError):
         self.cause = cause
         self.exit_code = getattr(cause, "exit_code", EXIT_RUNTIME)
         when = f"while {phase}" if timestamp is None else f"at timestamp {timestamp}"
-        if isinstance(cause, UserError):
+        if is_message(cause):
             text = f"{cause} (node '{node_id}', {node_type}, {when})"
         else:
             text = f"node '{node_id}' ({node_type}) failed {when}: {type(cause).__name__}: {cause}"

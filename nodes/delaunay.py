@@ -20,10 +20,9 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.capture.meshing import MeshingError, build_mesh, repose
+from nodes.capture.meshing import build_mesh, repose
 from nodes.markup import load_markup
 from nodes.types import MESH, POINTS, Mesh
 
@@ -62,10 +61,7 @@ class Delaunay(Node):
         p = self.params
         if self._first is not None and not p.rebuild:
             return {"mesh": repose(self._first, points)}
-        try:
-            mesh = build_mesh(points, self.markup, p.vertices, p.min_angle, tuple(p.holes),
-                              p.min_triangle_area)
-        except MeshingError as exc:
-            raise UserError(f"Delaunay: {exc}") from exc
+        mesh = build_mesh(points, self.markup, p.vertices, p.min_angle, tuple(p.holes),
+                          p.min_triangle_area)
         self._first = mesh
         return {"mesh": mesh}

@@ -21,7 +21,6 @@ import numpy as np
 
 from nodeflow.errors import EXIT_OK, UserError
 from nodes.evaluation.reference import (
-    ReferenceError,
     ReferenceScore,
     load_reference,
     per_frame_json,
@@ -72,10 +71,7 @@ def score_run(run_dir: Path, reference: Path, markup_name: str = "capture44") ->
             raise UserError(f"{capture}: no {', '.join(sorted(missing))} array")
         points = data[K.VERTICES][:, data[K.FEATURE_INDEX]]
         valid = data[K.VALID]
-    try:
-        return score_capture(points, valid, load_reference(reference), load_markup(markup_name))
-    except ReferenceError as exc:
-        raise UserError(str(exc)) from exc
+    return score_capture(points, valid, load_reference(reference), load_markup(markup_name))
 
 
 def plot_score(score: ReferenceScore, title: str, path: Path) -> None:

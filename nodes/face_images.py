@@ -8,7 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.io.landmarks import read_landmarks
 
 ASTRONAUT_LANDMARKS = Path(__file__).parent / "data" / "astronaut_68.json"
@@ -25,15 +25,15 @@ def load_face(image: str, landmarks: str | None) -> tuple[np.ndarray, np.ndarray
                      if landmarks is None else read_landmarks(points))
     bgr = cv2.imread(image, cv2.IMREAD_COLOR)
     if bgr is None:
-        raise UserError(f"cannot read image {image}")
+        raise InputError(f"cannot read image {image}")
     if landmarks is None:
         guess = Path(image).with_suffix(".pts")
         if not guess.is_file():
-            raise UserError(f"no landmarks for {image}: give params.landmarks (.pts/.json/.csv)")
+            raise InputError(f"no landmarks for {image}: give params.landmarks (.pts/.json/.csv)")
         landmarks = str(guess)
     points = read_landmarks(landmarks)
     if len(points) != 68:
-        raise UserError(f"{landmarks}: expected 68 iBUG landmarks, got {len(points)}")
+        raise InputError(f"{landmarks}: expected 68 iBUG landmarks, got {len(points)}")
     return bgr, points
 
 
@@ -43,7 +43,7 @@ def place_face(bgr: np.ndarray, landmarks: np.ndarray, width: int, height: int,
     lm = np.asarray(landmarks, np.float64)
     current = lm[8, 1] - lm[17:27, 1].mean()
     if current <= 1:
-        raise UserError("landmarks do not look like a face (chin above the brows)")
+        raise InputError("landmarks do not look like a face (chin above the brows)")
     s = face_height / current
     centre = (lm.min(0) + lm.max(0)) / 2
     shift = np.array([width / 2, height / 2]) - s * centre

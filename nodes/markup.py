@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.io.landmarks import read_landmarks
 
 MARKUP_DIR = Path(__file__).parent / "markups"
@@ -64,7 +64,7 @@ class Markup:
             return self.select(raw)
         if len(raw) == self.size:
             return raw.astype(np.float32)
-        raise UserError(f"{path}: {len(raw)} points; expected 68 iBUG landmarks or the {self.size} "
+        raise InputError(f"{path}: {len(raw)} points; expected 68 iBUG landmarks or the {self.size} "
                         f"points of markup '{self.name}'")
 
     def select(self, landmarks: np.ndarray, dtype: type = np.float32) -> np.ndarray:
@@ -81,7 +81,7 @@ def load_markup(name: str) -> Markup:
     path = Path(name) if name.endswith((".yaml", ".yml")) else MARKUP_DIR / f"{name}.yaml"
     if not path.is_file():
         known = sorted(p.stem for p in MARKUP_DIR.glob("*.yaml"))
-        raise UserError(f"unknown markup '{name}' (known: {', '.join(known)})")
+        raise InputError(f"unknown markup '{name}' (known: {', '.join(known)})")
     doc = yaml.safe_load(path.read_text())
     groups = {g: tuple(tuple(e) if isinstance(e, list) else int(e) for e in entries)
               for g, entries in doc["groups"].items()}
@@ -89,5 +89,5 @@ def load_markup(name: str) -> Markup:
     size = sum(len(g) for g in groups.values())
     stable = tuple(int(i) for i in doc.get("stable") or range(size))
     if any(not 0 <= i < size for i in stable):
-        raise UserError(f"markup {path}: 'stable' names points outside 0..{size - 1}")
+        raise InputError(f"markup {path}: 'stable' names points outside 0..{size - 1}")
     return Markup(doc["name"], groups, tuple(int(i) for i in doc["outline"]), holes, stable)

@@ -27,12 +27,10 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.cache import file_token
-from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.capture.folds import folded
 from nodes.evaluation.reference import (
-    ReferenceError,
     load_reference,
     per_frame_json,
     percent,
@@ -59,10 +57,7 @@ class ReferenceMetrics(Node):
     vertices = Input(VERTICES, optional=True, description="tracked vertices on valid frames, px")
 
     def open(self) -> None:
-        try:
-            self._reference = load_reference(self.params.reference)
-        except ReferenceError as exc:
-            raise UserError(f"ReferenceMetrics: {exc}") from exc
+        self._reference = load_reference(self.params.reference)
         self._markup = load_markup(self.params.markup)
         self._points: list[np.ndarray] = []
         self._valid: list[bool] = []

@@ -21,7 +21,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.io.run_folder import (
     CAPTURE_NPZ,
     CARTOON_MP4,
@@ -43,7 +43,7 @@ class VideoFrames:
         self.path = path
         self._capture = cv2.VideoCapture(str(path))
         if not self._capture.isOpened():
-            raise UserError(f"{path}: cannot open the video")
+            raise InputError(f"{path}: cannot open the video")
         self.count = int(self._capture.get(cv2.CAP_PROP_FRAME_COUNT))
         self.size = (
             int(self._capture.get(cv2.CAP_PROP_FRAME_WIDTH)),
@@ -152,7 +152,7 @@ def _load_npz(path: Path) -> dict | None:
         with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
     except Exception as exc:
-        raise UserError(f"{path}: cannot read it ({exc}); the run may not have finished") from exc
+        raise InputError(f"{path}: cannot read it ({exc}); the run may not have finished") from exc
 
 
 def _manifest(folder: Path) -> dict:
@@ -182,13 +182,13 @@ def load_run(folder: str | Path) -> RunData:
 
     Raises
     ------
-    nodeflow.errors.UserError
+    nodes.errors.InputError
         When the folder does not exist, holds none of the run files, or its
         files disagree on the number of frames.
     """
     folder = Path(folder)
     if not folder.is_dir():
-        raise UserError(f"{folder}: no such run folder")
+        raise InputError(f"{folder}: no such run folder")
     arrays = {name: _load_npz(folder / name) for name in KNOWN}
     if all(a is None for a in arrays.values()):
         finished = (
@@ -196,22 +196,22 @@ def load_run(folder: str | Path) -> RunData:
             if (folder / MANIFEST_JSON).is_file()
             else "; there is no manifest.json either, so the run did not finish"
         )
-        raise UserError(f"{folder}: none of {', '.join(KNOWN)} is there — nothing to show{finished}")
+        raise InputError(f"{folder}: none of {', '.join(KNOWN)} is there — nothing to show{finished}")
     counts = {name: len(a[K.VALID]) for name, a in arrays.items() if a is not None and K.VALID in a}
     if len(set(counts.values())) > 1:
-        raise UserError(
+        raise InputError(
             f"{folder}: the files disagree on the number of frames "
             f"({', '.join(f'{k}: {v}' for k, v in counts.items())})"
         )
     if not counts:
-        raise UserError(
+        raise InputError(
             f"{folder}: {', '.join(n for n, a in arrays.items() if a is not None)} "
             "has no 'valid' array; is it a nodeflow run?"
         )
     frames = next(iter(counts.values()))
     capture = arrays[CAPTURE_NPZ]
     if capture is not None and "vertices" not in capture:
-        raise UserError(f"{folder / 'capture.npz'}: no vertices in it (no face was ever captured)")
+        raise InputError(f"{folder / 'capture.npz'}: no vertices in it (no face was ever captured)")
     time_s = next(a[K.TIME_S] for a in arrays.values() if a is not None and K.TIME_S in a)
     fps = float(1.0 / np.median(np.diff(time_s))) if len(time_s) > 1 and np.all(np.diff(time_s) > 0) else 30.0
     run = RunData(folder, frames, fps, capture, arrays[RETARGET_NPZ], arrays[TARGET3D_NPZ])

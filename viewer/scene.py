@@ -16,7 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.io.run_folder import CaptureKeys as K
 from nodes.pyvista_backend import add_face, polydata
 from viewer.run_data import RunData
@@ -305,7 +305,7 @@ class Scene:
         chart = run.capture is not None
         n = len(kinds)
         if not n:
-            raise UserError(f"{run.folder}: nothing to show — it has retarget.npz but none of capture.npz, "
+            raise InputError(f"{run.folder}: nothing to show — it has retarget.npz but none of capture.npz, "
                             "cartoon.mp4, target3d.npz")
         width, height = panel_size
         kwargs: dict[str, Any] = {"off_screen": off_screen, "border": False}

@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.io.landmarks import read_pts
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
@@ -31,24 +31,24 @@ class Face:
         """(H, W) uint8 gray image and (68, 2) float64 landmarks, px."""
         gray = cv2.imread(str(self.image_path), cv2.IMREAD_GRAYSCALE)
         if gray is None:
-            raise UserError(f"{self.image_path}: not a readable image")
+            raise InputError(f"{self.image_path}: not a readable image")
         points = read_pts(self.points_path)
         if points.shape != (68, 2):
-            raise UserError(f"{self.points_path}: {len(points)} points, expected the 68 iBUG landmarks")
+            raise InputError(f"{self.points_path}: {len(points)} points, expected the 68 iBUG landmarks")
         return gray, points
 
 
 def find_faces(data: Path) -> list[Face]:
     """Every ``.pts`` under ``data`` that has an image beside it, sorted by name."""
     if not data.is_dir():
-        raise UserError(f"face data folder {data} does not exist")
+        raise InputError(f"face data folder {data} does not exist")
     faces = []
     for pts in sorted(data.rglob("*.pts")):
         image = next((pts.with_suffix(s) for s in IMAGE_SUFFIXES if pts.with_suffix(s).is_file()), None)
         if image is not None:
             faces.append(Face(pts.relative_to(data).with_suffix("").as_posix(), image, pts))
     if not faces:
-        raise UserError(f"{data}: no images with iBUG .pts landmark files found")
+        raise InputError(f"{data}: no images with iBUG .pts landmark files found")
     return faces
 
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
 from nodes.asm.layout import ibug68
+from nodes.errors import InputError
 
 CASCADES = {"frontal": "haarcascade_frontalface_default.xml",
             "frontal_alt2": "haarcascade_frontalface_alt2.xml",
@@ -117,7 +117,7 @@ class FaceDetector:
         for kind, name in CASCADES.items():
             cascade = cv2.CascadeClassifier(cv2.data.haarcascades + name)
             if cascade.empty():
-                raise UserError(f"OpenCV's cascade {name} could not be loaded from {cv2.data.haarcascades}")
+                raise InputError(f"OpenCV's cascade {name} could not be loaded from {cv2.data.haarcascades}")
             self.cascades[kind] = cascade
         self.angles, self.min_neighbors = tuple(angles), min_neighbors
         self.fallback_neighbors, self.confirm_fallbacks = fallback_neighbors, confirm_fallbacks

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from nodeflow.errors import UserError
 from nodes.asm.regression import Stage
 from nodes.asm.shape_model import ShapeModel
+from nodes.errors import InputError
 
 FORMAT = "nodeflow-asm"
 FORMAT_VERSION = 2
@@ -152,18 +152,18 @@ class ASMModel:
         """Read a model file (the shipped default when ``path`` is None), refusing foreign ones."""
         path = DEFAULT_MODEL if path is None else Path(path)
         if not path.is_file():
-            raise UserError(f"ASM model file {path} does not exist (train one with `nodeflow asm train`)")
+            raise InputError(f"ASM model file {path} does not exist (train one with `nodeflow asm train`)")
         try:
             with np.load(path, allow_pickle=False) as z:
                 header = json.loads(str(z["meta"]))
                 arrays = {k: z[k].astype(np.float64) for k in z.files if k != "meta"}
         except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError, EOFError) as exc:
-            raise UserError(f"{path}: not a readable ASM model file ({type(exc).__name__}: {exc})") from exc
+            raise InputError(f"{path}: not a readable ASM model file ({type(exc).__name__}: {exc})") from exc
         if header.get("format") != FORMAT:
-            raise UserError(f"{path}: not an ASM model file (format {header.get('format')!r}, "
+            raise InputError(f"{path}: not an ASM model file (format {header.get('format')!r}, "
                             f"expected {FORMAT!r})")
         if header.get("format_version") != FORMAT_VERSION:
-            raise UserError(f"{path}: ASM model format version {header.get('format_version')}, this "
+            raise InputError(f"{path}: ASM model format version {header.get('format_version')}, this "
                             f"nodeflow reads version {FORMAT_VERSION}; retrain it with `nodeflow asm train`")
         try:
             settings = SearchSettings(**{**header["settings"],
@@ -180,9 +180,9 @@ class ASMModel:
                          if k not in ("format", "format_version", "settings", "limit", "box_kinds")},
                         stages, arrays.get("basis"))
         except (KeyError, TypeError) as exc:
-            raise UserError(f"{path}: ASM model file is incomplete (missing {exc})") from exc
+            raise InputError(f"{path}: ASM model file is incomplete (missing {exc})") from exc
         n, p = model.profile_mean.shape[1:]
         if (model.profile_mean.shape[0] != settings.levels or p != 2 * settings.half + 1
                 or model.profile_inv_cov.shape != (settings.levels, n, p, p) or shape.mean.shape != (n, 2)):
-            raise UserError(f"{path}: ASM model arrays do not agree with its settings")
+            raise InputError(f"{path}: ASM model arrays do not agree with its settings")
         return model

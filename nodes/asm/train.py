@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from nodeflow.errors import UserError
 from nodes.asm.dataset import detection_matches, find_faces, mirror_face, split
 from nodes.asm.detect import FaceDetector
 from nodes.asm.face_frame import face_frame
@@ -27,6 +26,7 @@ from nodes.asm.patches import gradient_patches, sample_grids, train_patch_model
 from nodes.asm.profiles import profiles_at, train_profile_model
 from nodes.asm.regression import apply_stage, correction_basis, train_stage
 from nodes.asm.shape_model import ShapeModel, align_similarity
+from nodes.errors import InputError
 
 
 def pose_vector(shape_model: ShapeModel, points: np.ndarray) -> np.ndarray:
@@ -95,7 +95,7 @@ def train_asm(data: Path, settings: SearchSettings | None = None, variance_kept:
     for detection, points in detections:
         kinds.setdefault(detection.kind, []).append(detection.to_box(points))
     if "frontal" not in kinds:
-        raise UserError(f"{data}: the frontal face detector found none of the {len(train)} training faces")
+        raise InputError(f"{data}: the frontal face detector found none of the {len(train)} training faces")
     box_shapes = {k: np.median(np.asarray(v), axis=0) for k, v in kinds.items() if len(v) >= 5}
     shape_model, _ = ShapeModel.train(np.asarray([pts for pts, _ in truths]), settings.reference_radius,
                                       variance_kept, limit)

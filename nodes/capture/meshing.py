@@ -13,12 +13,13 @@ import numpy as np
 import triangle
 
 from nodes.capture.harmonic import HarmonicSolver
+from nodes.errors import InputError
 from nodes.geometry import signed_areas
 from nodes.markup import Markup
 from nodes.types import Mesh
 
 
-class MeshingError(ValueError):
+class MeshingError(InputError):
     """The feature points cannot be meshed (wrong count, degenerate outline, unknown hole)."""
 
 

@@ -19,12 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from nodes.errors import InputError
 from nodes.markup import Markup
 
 TRACKERS = ("dlib", "mediapipe")
 
 
-class ReferenceError(ValueError):
+class ReferenceFileError(InputError):
     """A reference file that cannot be read or does not fit the capture."""
 
 
@@ -56,19 +57,19 @@ def load_reference(path: str | Path) -> Reference:
     try:
         data = np.load(path)
     except (OSError, ValueError) as exc:
-        raise ReferenceError(f"{path}: not a readable .npz file ({exc})") from exc
+        raise ReferenceFileError(f"{path}: not a readable .npz file ({exc})") from exc
     marks = []
     for name in TRACKERS:
         if f"{name}_landmarks" not in data:
-            raise ReferenceError(f"{path}: no '{name}_landmarks' array (has {', '.join(data.files)})")
+            raise ReferenceFileError(f"{path}: no '{name}_landmarks' array (has {', '.join(data.files)})")
         lm = np.asarray(data[f"{name}_landmarks"], np.float64).copy()
         if lm.ndim != 3 or lm.shape[1:] != (68, 2):
-            raise ReferenceError(f"{path}: '{name}_landmarks' has shape {lm.shape}, expected (T, 68, 2)")
+            raise ReferenceFileError(f"{path}: '{name}_landmarks' has shape {lm.shape}, expected (T, 68, 2)")
         found = np.asarray(data[f"{name}_found"], bool) if f"{name}_found" in data else np.ones(len(lm), bool)
         lm[~found] = np.nan
         marks.append(lm)
     if marks[0].shape != marks[1].shape:
-        raise ReferenceError(f"{path}: the trackers cover {len(marks[0])} and {len(marks[1])} frames")
+        raise ReferenceFileError(f"{path}: the trackers cover {len(marks[0])} and {len(marks[1])} frames")
     return Reference(np.stack(marks))
 
 
@@ -126,9 +127,9 @@ def score_capture(points: np.ndarray, valid: np.ndarray, reference: Reference,
     """Score (T, H, 2) capture feature points (NaN on invalid frames) with ``valid`` (T,) bool."""
     points = np.asarray(points, np.float64)
     if len(points) != reference.frames:
-        raise ReferenceError(f"the capture has {len(points)} frames, the reference {reference.frames}")
+        raise ReferenceFileError(f"the capture has {len(points)} frames, the reference {reference.frames}")
     if points.shape[1] != markup.size:
-        raise ReferenceError(f"the capture has {points.shape[1]} feature points, markup "
+        raise ReferenceFileError(f"the capture has {points.shape[1]} feature points, markup "
                              f"'{markup.name}' {markup.size}")
     valid = np.asarray(valid, bool)
     mean = reference.mean()

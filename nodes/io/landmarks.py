@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 
 
 def read_pts(path: Path) -> np.ndarray:
@@ -19,12 +19,12 @@ def read_pts(path: Path) -> np.ndarray:
         body = body.split("}", 1)[0]
         values = np.array(body.split(), dtype=np.float64).reshape(-1, 2)
     except ValueError as exc:
-        raise UserError(f"{path}: not a valid .pts file ({exc})") from exc
+        raise InputError(f"{path}: not a valid .pts file ({exc})") from exc
     for line in header.splitlines():
         if line.strip().startswith("n_points"):
             n = int(line.split(":")[1])
             if n != len(values):
-                raise UserError(f"{path}: header says {n} points but the file has {len(values)}")
+                raise InputError(f"{path}: header says {n} points but the file has {len(values)}")
     return values
 
 
@@ -33,15 +33,15 @@ def read_json(path: Path) -> np.ndarray:
     try:
         doc = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
-        raise UserError(f"{path}: invalid JSON at line {exc.lineno}: {exc.msg}") from exc
+        raise InputError(f"{path}: invalid JSON at line {exc.lineno}: {exc.msg}") from exc
     if isinstance(doc, dict):
         doc = doc.get("points")
     try:
         values = np.asarray(doc, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise UserError(f"{path}: 'points' must be a list of [x, y] pairs") from exc
+        raise InputError(f"{path}: 'points' must be a list of [x, y] pairs") from exc
     if values.ndim != 2 or values.shape[1] != 2:
-        raise UserError(f"{path}: expected a list of [x, y] pairs, got shape {values.shape}")
+        raise InputError(f"{path}: expected a list of [x, y] pairs, got shape {values.shape}")
     return values
 
 
@@ -57,7 +57,7 @@ def read_csv(path: Path) -> np.ndarray:
             except (ValueError, IndexError):
                 if i == 0:
                     continue
-                raise UserError(f"{path}:{i + 1}: expected x,y numbers, got {row}") from None
+                raise InputError(f"{path}:{i + 1}: expected x,y numbers, got {row}") from None
     return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
 
 
@@ -69,16 +69,16 @@ def read_landmarks(path: str | Path) -> np.ndarray:
 
     Raises
     ------
-    nodeflow.errors.UserError
+    nodes.errors.InputError
         For a missing file, an unknown extension, malformed content or NaNs.
     """
     path = Path(path)
     if not path.is_file():
-        raise UserError(f"landmarks file not found: {path}")
+        raise InputError(f"landmarks file not found: {path}")
     reader = READERS.get(path.suffix.lower())
     if reader is None:
-        raise UserError(f"{path}: unknown landmarks format (use {', '.join(READERS)})")
+        raise InputError(f"{path}: unknown landmarks format (use {', '.join(READERS)})")
     values = reader(path)
     if not np.isfinite(values).all():
-        raise UserError(f"{path}: landmarks contain NaN or infinite values")
+        raise InputError(f"{path}: landmarks contain NaN or infinite values")
     return values

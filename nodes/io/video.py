@@ -7,8 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
 from nodeflow.node import RunContext
+from nodes.errors import InputError
 
 
 class FrameWriter:
@@ -26,7 +26,7 @@ class FrameWriter:
                 path = self.run.output_path(self.video_name)
                 self._video = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
                 if not self._video.isOpened():
-                    raise UserError(f"cannot open {path} for writing an MP4")
+                    raise InputError(f"cannot open {path} for writing an MP4")
             self._video.write(image)
         if self.frames_dir:
             if self._folder is None:

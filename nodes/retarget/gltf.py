@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pygltflib as gl
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 
 
 class _Buffer:
@@ -46,7 +46,7 @@ def write_morph_animation(path: Path, rest: np.ndarray, triangles: np.ndarray, f
     rest = np.asarray(rest, np.float32)
     frames = np.asarray(frames, np.float32)
     if frames.ndim != 3 or frames.shape[1:] != rest.shape:
-        raise UserError(f"glTF export: frames must be (T, {len(rest)}, 3), got {frames.shape}")
+        raise InputError(f"glTF export: frames must be (T, {len(rest)}, 3), got {frames.shape}")
     buf = _Buffer()
     position = buf.add(rest, gl.VEC3, gl.FLOAT, gl.ARRAY_BUFFER, bounds=True)
     indices = buf.add(np.asarray(triangles, np.uint32).reshape(-1), gl.SCALAR, gl.UNSIGNED_INT,
@@ -85,7 +85,7 @@ def read_morph_animation(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray
     try:
         doc = gl.GLTF2().load_binary(str(path))
     except Exception as exc:
-        raise UserError(f"{path}: not a readable glTF binary ({exc})") from exc
+        raise InputError(f"{path}: not a readable glTF binary ({exc})") from exc
     blob = doc.binary_blob()
     kinds = {gl.SCALAR: 1, gl.VEC2: 2, gl.VEC3: 3, gl.VEC4: 4}
     dtypes = {gl.FLOAT: np.float32, gl.UNSIGNED_INT: np.uint32, gl.UNSIGNED_BYTE: np.uint8,

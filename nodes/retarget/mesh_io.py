@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 
 
 def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -26,24 +26,24 @@ def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | No
 
     path = Path(path)
     if not path.is_file():
-        raise UserError(f"target mesh {path}: no such file")
+        raise InputError(f"target mesh {path}: no such file")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             data = pv.read(str(path))
     except Exception as exc:
-        raise UserError(f"target mesh {path}: cannot read it ({exc})") from exc
+        raise InputError(f"target mesh {path}: cannot read it ({exc})") from exc
     if isinstance(data, pv.MultiBlock):
         data = data.combine()
     surface = data.extract_surface(algorithm="dataset_surface").triangulate()
     if surface.n_points == 0 or surface.n_cells == 0:
-        raise UserError(f"target mesh {path}: no triangles in the file")
+        raise InputError(f"target mesh {path}: no triangles in the file")
     faces = np.asarray(surface.faces).reshape(-1, 4)
     if not (faces[:, 0] == 3).all():
-        raise UserError(f"target mesh {path}: could not be reduced to triangles")
+        raise InputError(f"target mesh {path}: could not be reduced to triangles")
     vertices = np.asarray(surface.points, np.float64)
     if not np.isfinite(vertices).all():
-        raise UserError(f"target mesh {path}: vertex positions contain NaN or infinity")
+        raise InputError(f"target mesh {path}: vertex positions contain NaN or infinity")
     colours = None
     for name in ("RGB", "RGBA", "rgb", "COLOR_0", "Colors"):
         if name in surface.point_data:
@@ -60,14 +60,14 @@ def read_landmark_map(path: str | Path, n_vertices: int) -> np.ndarray:
     """(68,) int64 vertex of each iBUG landmark, −1 where the map has none."""
     path = Path(path)
     if not path.is_file():
-        raise UserError(f"landmark map {path}: no such file")
+        raise InputError(f"landmark map {path}: no such file")
     text = path.read_text()
     out = np.full(68, -1, np.int64)
     if path.suffix.lower() == ".json":
         try:
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise UserError(f"landmark map {path}: invalid JSON at line {exc.lineno}: {exc.msg}") from exc
+            raise InputError(f"landmark map {path}: invalid JSON at line {exc.lineno}: {exc.msg}") from exc
         if isinstance(doc, dict) and "ibug_vertex" in doc:
             doc = doc["ibug_vertex"]
         pairs = enumerate(doc) if isinstance(doc, list) else doc.items()
@@ -80,13 +80,13 @@ def read_landmark_map(path: str | Path, n_vertices: int) -> np.ndarray:
         values = [line.split("#")[0].strip() for line in text.splitlines()]
         values = [v for v in values if v]
         if len(values) != 68:
-            raise UserError(f"landmark map {path}: {len(values)} lines; expected one vertex index per "
+            raise InputError(f"landmark map {path}: {len(values)} lines; expected one vertex index per "
                             "iBUG landmark (68)")
         for i, value in enumerate(values):
             _assign(out, i, value, 0, path)
     bad = out >= n_vertices
     if bad.any():
-        raise UserError(f"landmark map {path}: landmark {int(np.flatnonzero(bad)[0])} names vertex "
+        raise InputError(f"landmark map {path}: landmark {int(np.flatnonzero(bad)[0])} names vertex "
                         f"{int(out[bad][0])}, but the mesh has {n_vertices} vertices")
     return out
 
@@ -97,9 +97,9 @@ def _assign(out: np.ndarray, key: object, value: object, base: int, path: Path) 
     try:
         index, vertex = int(key) - base, int(value)
     except (TypeError, ValueError):
-        raise UserError(f"landmark map {path}: '{key}: {value}' is not landmark: vertex") from None
+        raise InputError(f"landmark map {path}: '{key}: {value}' is not landmark: vertex") from None
     if not 0 <= index < 68 or vertex < 0:
-        raise UserError(f"landmark map {path}: landmark {key} → vertex {value} is out of range")
+        raise InputError(f"landmark map {path}: landmark {key} → vertex {value} is out of range")
     out[index] = vertex
 
 

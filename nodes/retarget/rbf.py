@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 
 
 def centre_widths(centres: np.ndarray) -> np.ndarray:
@@ -54,7 +54,7 @@ class MultiquadricRBF:
 
         Raises
         ------
-        nodeflow.errors.UserError
+        nodes.errors.InputError
             For mismatched shapes, non-finite values, repeated centres or too
             few centres for the affine term.
         """
@@ -63,15 +63,15 @@ class MultiquadricRBF:
         if y.ndim == 1:
             y = y[:, None]
         if x.ndim != 2 or len(x) != len(y):
-            raise UserError(f"RBF: {len(x)} centres but {len(y)} values (centres must be (n, d))")
+            raise InputError(f"RBF: {len(x)} centres but {len(y)} values (centres must be (n, d))")
         if not (np.isfinite(x).all() and np.isfinite(y).all()):
-            raise UserError("RBF: centres or values contain NaN or infinity")
+            raise InputError("RBF: centres or values contain NaN or infinity")
         n, d = x.shape
         if affine and n < d + 1:
-            raise UserError(f"RBF with an affine term needs at least {d + 1} centres in {d}D, got {n}")
+            raise InputError(f"RBF with an affine term needs at least {d + 1} centres in {d}D, got {n}")
         widths = centre_widths(x)
         if np.any(widths <= 0):
-            raise UserError("RBF: two centres coincide (each centre needs its own position)")
+            raise InputError("RBF: two centres coincide (each centre needs its own position)")
         k = _kernel(x, x, widths)
         if not affine:
             return cls(x, widths, np.linalg.solve(k, y), None)

@@ -25,7 +25,7 @@ from typing import Literal
 import numpy as np
 from scipy.spatial import Delaunay as ScipyDelaunay
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.retarget import similarity
 from nodes.retarget.head_pose import HeadPose
 from nodes.retarget.rbf import MultiquadricRBF, displacement_scale
@@ -112,7 +112,7 @@ class Rig:
     def _source(self, vertices: np.ndarray) -> np.ndarray:
         v = np.asarray(vertices, np.float64)
         if v.shape != self.source_rest.shape:
-            raise UserError(f"retarget: {v.shape} source vertices, but the first frame had "
+            raise InputError(f"retarget: {v.shape} source vertices, but the first frame had "
                             f"{self.source_rest.shape}")
         return v * self.axes
 
@@ -176,13 +176,13 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
     triangles = np.asarray(triangles, np.int64)
     feature_index = np.asarray(feature_index, np.int64)
     if not np.isfinite(src).all():
-        raise UserError("retarget: the first-frame source vertices contain NaN")
+        raise InputError("retarget: the first-frame source vertices contain NaN")
     if len(target.landmarks) != len(feature_index):
-        raise UserError(f"retarget: the target has {len(target.landmarks)} landmarks but the capture "
+        raise InputError(f"retarget: the target has {len(target.landmarks)} landmarks but the capture "
                         f"tracks {len(feature_index)} feature points (use the same markup)")
     lift = target.dims == 3 and src.shape[1] == 2
     if target.dims == 2 and src.shape[1] == 3:
-        raise UserError("retarget: a 3D capture cannot drive a 2D target; use a 3D target (HeadTarget)")
+        raise InputError("retarget: a 3D capture cannot drive a 2D target; use a 3D target (HeadTarget)")
     if lift:
         axes = FLIP_Y
     elif src.shape[1] == 3 and camera_frame:
@@ -214,10 +214,10 @@ def build_rig(source_vertices: np.ndarray, triangles: np.ndarray, feature_index:
     pose = None
     if head_mode == "pose3d":
         if np.asarray(source_vertices).shape[1] != 2:
-            raise UserError("retarget: head_motion pose3d is for monocular (2D) captures; a 3D capture's "
+            raise InputError("retarget: head_motion pose3d is for monocular (2D) captures; a 3D capture's "
                             "head motion is measured in 3D by 'separate'")
         if image_size is None:
-            raise UserError("retarget: head_motion pose3d needs the frames (connect inputs.frame)")
+            raise InputError("retarget: head_motion pose3d needs the frames (connect inputs.frame)")
         width, height = image_size
         centre = np.array([(width - 1) / 2, (height - 1) / 2])
         pose = HeadPose(np.asarray(source_vertices, np.float64), feature_index, stable, centre,

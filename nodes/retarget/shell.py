@@ -23,7 +23,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.linalg import qr
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.retarget.surface import SurfacePoints
 
 
@@ -66,7 +66,7 @@ class ShellDeformer:
         self.vertices = np.asarray(vertices, np.float64)
         self.triangles = np.asarray(triangles, np.int64)
         if stretch < 0 or bend < 0 or stretch + bend <= 0:
-            raise UserError(f"Deform3D: stretch ({stretch}) and bend ({bend}) must be ≥ 0, not both 0")
+            raise InputError(f"Deform3D: stretch ({stretch}) and bend ({bend}) must be ≥ 0, not both 0")
         n = len(self.vertices)
         self.energy = shell_energy_matrix(self.vertices, self.triangles, stretch, bend)
         self.constraints = driving.matrix(self.triangles, n)
@@ -77,11 +77,12 @@ class ShellDeformer:
         try:
             lu = spla.splu(kkt)
         except RuntimeError as exc:
-            raise UserError("Deform3D: the deformation system is singular for this target (is the mesh "
+            raise InputError("Deform3D: the deformation system is singular for this target (is the mesh "
                             "connected, without degenerate triangles?)") from exc
         self.response = lu.solve(np.vstack([np.zeros((n, c)), np.eye(c)]))[:n]
         if not np.isfinite(self.response).all():
-            raise UserError("Deform3D: the deformation system is singular for this target and driving points")
+            raise InputError("Deform3D: the deformation system is singular for this target "
+                             "and driving points")
 
     @property
     def dependent(self) -> int:

@@ -14,7 +14,7 @@ import igl
 import numpy as np
 import scipy.sparse as sp
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -112,5 +112,5 @@ def surface_normals(points: SurfacePoints, vertices: np.ndarray, triangles: np.n
     n = np.einsum("cb,cbd->cd", points.barycentric, normals[triangles[points.triangle]])
     length = np.linalg.norm(n, axis=1, keepdims=True)
     if np.any(length < 1e-12):
-        raise UserError("target mesh: a driving point lies where the surface has no normal (degenerate)")
+        raise InputError("target mesh: a driving point lies where the surface has no normal (degenerate)")
     return n / length

@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.markup import Markup
 from nodes.retarget.mesh_io import read_landmark_map, read_mesh
 
@@ -76,20 +76,20 @@ def load_target2d(markup: Markup, image: str | None = None, landmarks: str | Non
         return Target2D(target.image, markup.select(target.landmarks, np.float64), target.name)
     path = Path(image)
     if not path.is_file():
-        raise UserError(f"target image {path}: no such file")
+        raise InputError(f"target image {path}: no such file")
     bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if bgr is None:
-        raise UserError(f"target image {path}: not a readable image")
+        raise InputError(f"target image {path}: not a readable image")
     if landmarks is None:
         beside = [path.with_suffix(s) for s in (".pts", ".json", ".csv") if path.with_suffix(s).is_file()]
         if not beside:
-            raise UserError(f"target image {path}: no landmarks file given and none beside it "
+            raise InputError(f"target image {path}: no landmarks file given and none beside it "
                             "(.pts, .json or .csv with the same name)")
         landmarks = str(beside[0])
     points = markup.read_points(landmarks).astype(np.float64)
     h, w = bgr.shape[:2]
     if (points < 0).any() or (points[:, 0] > w - 1).any() or (points[:, 1] > h - 1).any():
-        raise UserError(f"{landmarks}: landmarks fall outside the {w}x{h} target image")
+        raise InputError(f"{landmarks}: landmarks fall outside the {w}x{h} target image")
     return Target2D(bgr, points, path.stem)
 
 
@@ -102,14 +102,14 @@ def load_target3d(markup: Markup, mesh: str | None = None, landmark_map: str | N
         v, f, ids, colours = stylised_head(vertices)
         return Target3D(v, f, markup.select(v[ids], np.float64), colours, "stylised head")
     if landmark_map is None:
-        raise UserError(f"target mesh {mesh}: needs a landmark map (landmarks: FILE naming the vertex of "
+        raise InputError(f"target mesh {mesh}: needs a landmark map (landmarks: FILE naming the vertex of "
                         "each iBUG landmark)")
     v, f, colours = read_mesh(mesh)
     ids = read_landmark_map(landmark_map, len(v))
     needed = sorted({i for e in markup.entries for i in (e if isinstance(e, tuple) else (e,))})
     missing = [i for i in needed if ids[i] < 0]
     if missing:
-        raise UserError(f"landmark map {landmark_map}: no vertex for iBUG landmark(s) "
+        raise InputError(f"landmark map {landmark_map}: no vertex for iBUG landmark(s) "
                         f"{', '.join(map(str, missing))}, which markup '{markup.name}' needs")
     positions = np.zeros((68, 3))
     positions[needed] = v[ids[needed]]
@@ -125,8 +125,8 @@ def check_orientation(landmarks68: np.ndarray, name: str) -> None:
     """
     eyes = landmarks68[[36, 45]].mean(axis=0)
     if landmarks68[8, 1] >= landmarks68[17:27, 1].mean():
-        raise UserError(f"target mesh {name}: the chin is above the brows — the mesh must be y up "
+        raise InputError(f"target mesh {name}: the chin is above the brows — the mesh must be y up "
                         "(rotate it 180° about z, or flip y)")
     if landmarks68[30, 2] <= eyes[2]:
-        raise UserError(f"target mesh {name}: the nose points toward −z — the mesh must face +z "
+        raise InputError(f"target mesh {name}: the nose points toward −z — the mesh must face +z "
                         "(rotate it 180° about y)")

@@ -14,8 +14,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
 from nodes.capture.raster import triangle_labels
+from nodes.errors import InputError
 
 
 def inverse_affines(displaced: np.ndarray, rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -45,10 +45,10 @@ class PiecewiseAffineWarp:
         rest = np.asarray(rest, np.float64)
         triangles = np.asarray(triangles, np.intp)
         if rest.ndim != 2 or rest.shape[1] != 2 or triangles.ndim != 2 or triangles.shape[1] != 3:
-            raise UserError(f"warp: vertices must be (V, 2) and triangles (F, 3), got {rest.shape} and "
+            raise InputError(f"warp: vertices must be (V, 2) and triangles (F, 3), got {rest.shape} and "
                             f"{triangles.shape}")
         if triangles.size and (triangles.min() < 0 or triangles.max() >= len(rest)):
-            raise UserError(f"warp: triangles index vertices outside 0..{len(rest) - 1}")
+            raise InputError(f"warp: triangles index vertices outside 0..{len(rest) - 1}")
         self.image, self.rest, self.triangles = image, rest, triangles
         h, w = image.shape[:2]
         self._grid_y, self._grid_x = np.mgrid[:h, :w].astype(np.float32)
@@ -57,7 +57,7 @@ class PiecewiseAffineWarp:
         """The image warped so that the rest mesh lands on ``vertices`` (V, 2) px; same shape as the image."""
         vertices = np.asarray(vertices, np.float64)
         if vertices.shape != self.rest.shape or not np.isfinite(vertices).all():
-            raise UserError(f"warp: displaced vertices must be finite and {self.rest.shape}, got "
+            raise InputError(f"warp: displaced vertices must be finite and {self.rest.shape}, got "
                             f"{vertices.shape}")
         h, w = self.image.shape[:2]
         x0, y0 = np.maximum(np.floor(vertices.min(axis=0)).astype(int), 0)

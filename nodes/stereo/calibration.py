@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,7 @@ class StereoCalibration:
     def check_size(self, size: tuple[int, int], where: str) -> None:
         """Raise a clear error when frames of ``size`` (width, height) do not match the calibration."""
         if tuple(size) != tuple(self.image_size):
-            raise UserError(
+            raise InputError(
                 f"{where}: frames are {size[0]}x{size[1]} but the calibration is for "
                 f"{self.image_size[0]}x{self.image_size[1]}"
             )
@@ -82,7 +82,7 @@ class StereoCalibration:
         """Write the OpenCV FileStorage YAML (with the rectification)."""
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
         if not fs.isOpened():
-            raise UserError(f"cannot write {path}")
+            raise InputError(f"cannot write {path}")
         for name in ("K1", "D1", "K2", "D2", "R"):
             fs.write(name, np.asarray(getattr(self, name), np.float64))
         fs.write("T", self.T.reshape(3, 1))
@@ -97,24 +97,24 @@ class StereoCalibration:
         """Read a file written by :meth:`save` or ``nodeflow calibrate`` (or any with the same keys)."""
         path = Path(path)
         if not path.is_file():
-            raise UserError(f"calibration {path}: no such file")
+            raise InputError(f"calibration {path}: no such file")
         try:
             fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
         except cv2.error as exc:
-            raise UserError(
+            raise InputError(
                 f"calibration {path}: not an OpenCV FileStorage file ({exc.msg.strip()})"
             ) from None
         if not fs.isOpened():
-            raise UserError(f"calibration {path}: not an OpenCV FileStorage file")
+            raise InputError(f"calibration {path}: not an OpenCV FileStorage file")
         try:
             values = {}
             for name in ("K1", "D1", "K2", "D2", "R", "T", "image_size"):
                 node = fs.getNode(name)
                 if node.empty():
-                    raise UserError(f"calibration {path}: '{name}' is missing")
+                    raise InputError(f"calibration {path}: '{name}' is missing")
                 values[name] = node.mat()
                 if values[name] is None:
-                    raise UserError(f"calibration {path}: '{name}' is not a matrix")
+                    raise InputError(f"calibration {path}: '{name}' is not a matrix")
             rms_node = fs.getNode("rms")
             rms = float(rms_node.real()) if not rms_node.empty() else float("nan")
         finally:
@@ -122,19 +122,19 @@ class StereoCalibration:
         shapes = {"K1": (3, 3), "K2": (3, 3), "R": (3, 3)}
         for name, shape in shapes.items():
             if values[name].shape != shape:
-                raise UserError(f"calibration {path}: '{name}' is {values[name].shape}, not {shape}")
+                raise InputError(f"calibration {path}: '{name}' is {values[name].shape}, not {shape}")
         if values["T"].size != 3 or values["image_size"].size != 2:
-            raise UserError(f"calibration {path}: 'T' must have 3 values and 'image_size' 2 (width, height)")
+            raise InputError(f"calibration {path}: 'T' must have 3 values and 'image_size' 2 (width, height)")
         for name in ("D1", "D2"):
             if values[name].size not in (4, 5, 8, 12, 14):
-                raise UserError(
+                raise InputError(
                     f"calibration {path}: '{name}' has {values[name].size} coefficients "
                     "(OpenCV takes 4, 5, 8, 12 or 14)"
                 )
         if any(not np.isfinite(v).all() for v in values.values()):
-            raise UserError(f"calibration {path}: contains NaN or infinity")
+            raise InputError(f"calibration {path}: contains NaN or infinity")
         if abs(np.linalg.det(values["R"]) - 1.0) > 1e-3:
-            raise UserError(
+            raise InputError(
                 f"calibration {path}: 'R' is not a rotation (determinant {np.linalg.det(values['R']):.4f})"
             )
         width, height = (int(v) for v in values["image_size"].ravel())

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.stereo.calibration import StereoCalibration
 
 
@@ -47,7 +47,7 @@ class CalibrationReport:
 def _read_gray(path: Path) -> np.ndarray:
     image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if image is None:
-        raise UserError(f"{path}: not a readable image")
+        raise InputError(f"{path}: not a readable image")
     return image
 
 
@@ -56,16 +56,16 @@ def calibrate_pairs(
 ) -> tuple[StereoCalibration, CalibrationReport]:
     """Calibrate a stereo rig from image pairs (``left[i]`` with ``right[i]``) of a chessboard."""
     if len(left) != len(right):
-        raise UserError(f"calibration needs pairs: {len(left)} left images but {len(right)} right images")
+        raise InputError(f"calibration needs pairs: {len(left)} left images but {len(right)} right images")
     if not left:
-        raise UserError("calibration: no images given")
+        raise InputError("calibration: no images given")
     objects, left_pts, right_pts, used, skipped = [], [], [], [], []
     size = None
     board = board_points(pattern, square_mm)
     for a, b in zip(left, right, strict=True):
         ga, gb = _read_gray(a), _read_gray(b)
         if ga.shape != gb.shape or (size is not None and ga.shape[::-1] != size):
-            raise UserError(f"calibration: {a} and {b} are not the same size as the other images")
+            raise InputError(f"calibration: {a} and {b} are not the same size as the other images")
         size = ga.shape[::-1]
         ca, cb = find_corners(ga, pattern), find_corners(gb, pattern)
         if ca is None or cb is None:
@@ -76,7 +76,7 @@ def calibrate_pairs(
         right_pts.append(cb)
         used.append(f"{a.name}/{b.name}")
     if len(used) < 3:
-        raise UserError(
+        raise InputError(
             f"calibration: the {pattern[0]}x{pattern[1]} board was found in both views of only "
             f"{len(used)} pairs (need at least 3); skipped: {', '.join(skipped) or 'none'}"
         )

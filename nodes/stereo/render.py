@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from nodeflow.errors import UserError
 from nodes.capture.raster import barycentric, triangle_labels
+from nodes.errors import InputError
 from nodes.geometry import project
 
 
@@ -47,7 +47,7 @@ def rasterise(k: np.ndarray, vertices: np.ndarray, triangles: np.ndarray, size: 
     """The visible triangle and barycentric weights at every pixel of a (width, height) image."""
     v = np.asarray(vertices, np.float64)
     if (v[:, 2] <= 1e-6).any():
-        raise UserError("render: a vertex is at or behind the camera")
+        raise InputError("render: a vertex is at or behind the camera")
     w, h = size
     px = project(k, v)
     corners3d = v[triangles]

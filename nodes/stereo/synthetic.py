@@ -24,8 +24,8 @@ import triangle
 from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial.transform import Rotation
 
-from nodeflow.errors import UserError
 from nodes.capture.raster import barycentric
+from nodes.errors import InputError
 from nodes.geometry import project
 from nodes.retarget.head3d import stylised_head
 from nodes.retarget.rbf import MultiquadricRBF
@@ -129,7 +129,7 @@ def surrey_face(npz_path: str, photo: np.ndarray, photo_landmarks: np.ndarray) -
         ids = data["ibug_vertex"].astype(np.int64)
         mouth = data["mouth_loop"].astype(np.int64) if "mouth_loop" in data.files else None
     except (OSError, KeyError, ValueError) as exc:
-        raise UserError(f"{npz_path}: not a Surrey Face Model npz ({exc})") from None
+        raise InputError(f"{npz_path}: not a Surrey Face Model npz ({exc})") from None
     if mouth is not None:
         triangles = np.vstack([triangles, close_loop(rest, mouth)])
     uv = _texture_mapping(rest, ids, photo_landmarks)
@@ -146,7 +146,7 @@ def close_loop(vertices: np.ndarray, loop: np.ndarray) -> np.ndarray:
     segments = np.column_stack([np.arange(len(loop)), np.roll(np.arange(len(loop)), -1)])
     cap = triangle.triangulate({"vertices": outline, "segments": segments}, "pQ")
     if len(cap["vertices"]) != len(loop):
-        raise UserError("the mouth loop could not be closed without new vertices")
+        raise InputError("the mouth loop could not be closed without new vertices")
     faces = loop[cap["triangles"]]
     corners = vertices[faces]
     normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])

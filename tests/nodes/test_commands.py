@@ -33,6 +33,8 @@ def test_eval_without_data_or_with_a_bad_model_is_a_clear_error(tmp_path, capsys
     bad = tmp_path / "bad.npz"
     bad.write_text("nonsense")
     assert main(["asm", "eval", "--data", str(tmp_path), "--model", str(bad)]) == 1
-    assert "not a readable ASM model" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "not a readable ASM model" in err
     assert main(["asm", "train", "--data", str(tmp_path / "absent"), "--out", str(tmp_path / "m.npz")]) == 1
-    assert "does not exist" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "does not exist" in err

@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from viewer.run_data import load_run
 
 
@@ -28,9 +28,9 @@ def test_the_demo_run_is_found_whole(demo_run):
 
 
 def test_missing_and_empty_folders_are_named(tmp_path):
-    with pytest.raises(UserError, match="no such run folder"):
+    with pytest.raises(InputError, match="no such run folder"):
         load_run(tmp_path / "nothing")
-    with pytest.raises(UserError, match=r"none of capture\.npz.*did not finish"):
+    with pytest.raises(InputError, match=r"none of capture\.npz.*did not finish"):
         load_run(tmp_path)
 
 
@@ -38,7 +38,7 @@ def test_a_truncated_file_and_disagreeing_files_are_refused(demo_run, tmp_path):
     broken = tmp_path / "broken"
     shutil.copytree(demo_run, broken)
     (broken / "capture.npz").write_bytes((demo_run / "capture.npz").read_bytes()[:500])
-    with pytest.raises(UserError, match=r"capture\.npz: cannot read it"):
+    with pytest.raises(InputError, match=r"capture\.npz: cannot read it"):
         load_run(broken)
     other = tmp_path / "other"
     shutil.copytree(demo_run, other)
@@ -46,7 +46,7 @@ def test_a_truncated_file_and_disagreeing_files_are_refused(demo_run, tmp_path):
         arrays = {k: data[k] for k in data.files}
     arrays["valid"] = arrays["valid"][:5]
     np.savez(other / "target3d.npz", **arrays)
-    with pytest.raises(UserError, match="disagree on the number of frames"):
+    with pytest.raises(InputError, match="disagree on the number of frames"):
         load_run(other)
 
 

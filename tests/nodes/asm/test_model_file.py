@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
 from nodes.asm.model_file import DEFAULT_MODEL, FORMAT_VERSION, ASMModel
+from nodes.errors import InputError
 
 
 def test_the_shipped_model_loads_and_records_its_held_out_faces():
@@ -36,7 +36,7 @@ def test_a_model_of_another_format_version_is_refused(tmp_path):
     arrays["meta"] = np.array(json.dumps(header))
     path = tmp_path / "future.npz"
     np.savez(path, **arrays)
-    with pytest.raises(UserError, match="format version"):
+    with pytest.raises(InputError, match="format version"):
         ASMModel.load(path)
 
 
@@ -44,17 +44,17 @@ def test_a_model_of_another_format_version_is_refused(tmp_path):
 def test_a_corrupt_model_file_is_refused(tmp_path, content):
     path = tmp_path / "bad.npz"
     path.write_bytes(content)
-    with pytest.raises(UserError, match="not a readable ASM model"):
+    with pytest.raises(InputError, match="not a readable ASM model"):
         ASMModel.load(path)
 
 
 def test_a_foreign_npz_is_refused(tmp_path):
     path = tmp_path / "other.npz"
     np.savez(path, meta=np.array(json.dumps({"format": "something-else"})), x=np.zeros(3))
-    with pytest.raises(UserError, match="not an ASM model file"):
+    with pytest.raises(InputError, match="not an ASM model file"):
         ASMModel.load(path)
 
 
 def test_a_missing_model_file_says_how_to_make_one(tmp_path):
-    with pytest.raises(UserError, match="nodeflow asm train"):
+    with pytest.raises(InputError, match="nodeflow asm train"):
         ASMModel.load(tmp_path / "none.npz")

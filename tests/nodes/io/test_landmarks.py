@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.io.landmarks import read_landmarks
 
 
@@ -22,16 +22,16 @@ def test_formats(tmp_path):
 
 
 def test_errors_name_the_file(tmp_path):
-    with pytest.raises(UserError, match="not found"):
+    with pytest.raises(InputError, match="not found"):
         read_landmarks(tmp_path / "none.pts")
     bad = tmp_path / "bad.pts"
     bad.write_text("version: 1\nn_points: 68\n{\n1 2\n}\n")
-    with pytest.raises(UserError, match=r"bad\.pts: header says 68 points but the file has 1"):
+    with pytest.raises(InputError, match=r"bad\.pts: header says 68 points but the file has 1"):
         read_landmarks(bad)
     nan = tmp_path / "nan.json"
     nan.write_text('[[1, NaN]]')
-    with pytest.raises(UserError, match="NaN"):
+    with pytest.raises(InputError, match="NaN"):
         read_landmarks(nan)
-    with pytest.raises(UserError, match="unknown landmarks format"):
+    with pytest.raises(InputError, match="unknown landmarks format"):
         (tmp_path / "x.txt").write_text("1 2")
         read_landmarks(tmp_path / "x.txt")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import pyvista as pv
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.retarget.gltf import read_morph_animation, write_morph_animation
 from nodes.retarget.head3d import stylised_head
 from nodes.retarget.mesh_io import read_landmark_map, read_mesh, write_obj, write_ply
@@ -55,18 +55,18 @@ def test_landmark_maps_in_every_format(tmp_path):
                                                                         enumerate(ids)))
     for name in ("a.json", "b.json", "c.txt", "d.txt"):
         np.testing.assert_array_equal(read_landmark_map(tmp_path / name, 500), ids)
-    with pytest.raises(UserError, match="landmark 50 names vertex 150"):
+    with pytest.raises(InputError, match="landmark 50 names vertex 150"):
         read_landmark_map(tmp_path / "a.json", 150)
     (tmp_path / "e.txt").write_text("1\n2\n")
-    with pytest.raises(UserError, match="2 lines"):
+    with pytest.raises(InputError, match="2 lines"):
         read_landmark_map(tmp_path / "e.txt", 500)
 
 
 def test_an_unreadable_mesh_is_a_clear_error(tmp_path):
-    with pytest.raises(UserError, match="no such file"):
+    with pytest.raises(InputError, match="no such file"):
         read_mesh(tmp_path / "none.obj")
     (tmp_path / "bad.ply").write_bytes(b"not a ply at all")
-    with pytest.raises(UserError, match=r"bad\.ply"):
+    with pytest.raises(InputError, match=r"bad\.ply"):
         read_mesh(tmp_path / "bad.ply")
 
 

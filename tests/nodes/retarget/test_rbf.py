@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.retarget.rbf import MultiquadricRBF, centre_widths, displacement_scale, mean_edge_length
 
 
@@ -37,13 +37,13 @@ def test_with_the_affine_term_an_affine_map_is_reproduced_everywhere():
 
 
 def test_bad_inputs_are_clear_errors():
-    with pytest.raises(UserError, match="coincide"):
+    with pytest.raises(InputError, match="coincide"):
         MultiquadricRBF.fit(np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]), np.zeros((3, 2)))
-    with pytest.raises(UserError, match="NaN"):
+    with pytest.raises(InputError, match="NaN"):
         MultiquadricRBF.fit(np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 1.0]]), np.zeros((3, 2)))
-    with pytest.raises(UserError, match="3 centres but 2 values"):
+    with pytest.raises(InputError, match="3 centres but 2 values"):
         MultiquadricRBF.fit(np.zeros((3, 2)) + np.arange(3)[:, None], np.zeros((2, 2)))
-    with pytest.raises(UserError, match="at least 3 centres"):
+    with pytest.raises(InputError, match="at least 3 centres"):
         MultiquadricRBF.fit(np.array([[0.0, 0.0], [1.0, 0.0]]), np.zeros((2, 2)))
 
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
 from nodes.capture.meshing import build_mesh
+from nodes.errors import InputError
 from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.retarget import similarity
@@ -101,7 +101,7 @@ def test_a_monocular_capture_drives_a_3d_target_along_its_surface(source):
 
 def test_a_markup_mismatch_is_a_clear_error(source):
     wrong = Target2D(np.zeros((10, 10, 3), np.uint8), np.zeros((10, 2)), "ten")
-    with pytest.raises(UserError, match="10 landmarks"):
+    with pytest.raises(InputError, match="10 landmarks"):
         _rig(source, wrong)
 
 
@@ -146,5 +146,5 @@ def test_pose3d_keeps_head_turns_out_of_the_expression():
                  for t in range(0, 40, 4)]
         leak[mode] = np.median(np.linalg.norm(np.concatenate(moved), axis=1))
     assert leak["pose3d"] < 0.3 * leak["separate"]
-    with pytest.raises(UserError, match="needs the frames"):
+    with pytest.raises(InputError, match="needs the frames"):
         _rig(mesh, cartoon, head_mode="pose3d")

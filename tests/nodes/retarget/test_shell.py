@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.retarget.head3d import stylised_head
 from nodes.retarget.shell import ShellDeformer
 from nodes.retarget.surface import SurfacePoints, project_front
@@ -68,5 +68,5 @@ def test_an_unsolvable_target_is_a_clear_error():
     vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 0], [6, 5, 0], [5, 6, 0]])
     triangles = np.array([[0, 1, 2], [3, 4, 5]])
     one = SurfacePoints(np.array([0]), np.array([[1.0, 0, 0]]))
-    with pytest.raises(UserError, match="singular"):
+    with pytest.raises(InputError, match="singular"):
         ShellDeformer(vertices, triangles, one, 1.0, 0.0)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_obj
 from nodes.retarget.rig import build_rig
@@ -30,16 +30,16 @@ def test_default_targets_carry_the_markup_points():
 def test_a_user_image_finds_its_landmarks_beside_it(tmp_path):
     image = np.full((300, 300, 3), 200, np.uint8)
     cv2.imwrite(str(tmp_path / "face.png"), image)
-    with pytest.raises(UserError, match="no landmarks file"):
+    with pytest.raises(InputError, match="no landmarks file"):
         load_target2d(MARKUP, str(tmp_path / "face.png"))
     pts = np.random.default_rng(0).uniform(20, 280, (68, 2))
     (tmp_path / "face.json").write_text(json.dumps({"points": pts.tolist()}))
     target = load_target2d(MARKUP, str(tmp_path / "face.png"))
     np.testing.assert_allclose(target.landmarks, MARKUP.select(pts, np.float64))
     (tmp_path / "big.json").write_text(json.dumps({"points": (pts * 3).tolist()}))
-    with pytest.raises(UserError, match="outside the 300x300"):
+    with pytest.raises(InputError, match="outside the 300x300"):
         load_target2d(MARKUP, str(tmp_path / "face.png"), str(tmp_path / "big.json"))
-    with pytest.raises(UserError, match="no such file"):
+    with pytest.raises(InputError, match="no such file"):
         load_target2d(MARKUP, str(tmp_path / "none.png"))
 
 
@@ -59,10 +59,10 @@ def test_the_surrey_face_model_loads_as_a_target_with_its_landmark_map(tmp_path,
 
 def test_eos_landmark_maps_are_read_and_a_map_without_the_jaw_is_refused(tmp_path, shared_data, sfm):
     folder = shared_data / "models3d" / "sfm"
-    with pytest.raises(UserError, match="names vertex 2086, but the mesh has 845 vertices"):
+    with pytest.raises(InputError, match="names vertex 2086, but the mesh has 845 vertices"):
         load_target3d(MARKUP, str(folder / "sfm_reference.obj"), str(folder / "ibug_to_sfm.txt"))
     write_obj(tmp_path / "sfm.obj", sfm["mean_vertices"], sfm["triangles"])
-    with pytest.raises(UserError, match=r"no vertex for iBUG landmark\(s\) 1, 2"):
+    with pytest.raises(InputError, match=r"no vertex for iBUG landmark\(s\) 1, 2"):
         load_target3d(MARKUP, str(tmp_path / "sfm.obj"), str(folder / "ibug_to_sfm.txt"))
 
 
@@ -105,5 +105,5 @@ def test_a_mesh_turned_the_wrong_way_is_refused_saying_how_to_turn_it(tmp_path, 
     for name, turned, message in (("back.obj", vertices * [-1, 1, -1], "face \\+z"),
                                   ("upside.obj", vertices * [-1, -1, 1], "y up")):
         write_obj(tmp_path / name, turned, sfm["triangles"])
-        with pytest.raises(UserError, match=message):
+        with pytest.raises(InputError, match=message):
             load_target3d(MARKUP, str(tmp_path / name), str(tmp_path / "map.json"))

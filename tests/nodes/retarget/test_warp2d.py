@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.retarget.warp2d import PiecewiseAffineWarp
 
 
@@ -56,10 +56,10 @@ def test_the_outside_of_the_mesh_is_unchanged_and_a_local_move_stays_local(scene
 
 def test_bad_meshes_are_clear_errors(scene):
     image, points, triangles = scene
-    with pytest.raises(UserError, match="outside"):
+    with pytest.raises(InputError, match="outside"):
         PiecewiseAffineWarp(image, points, triangles + len(points))
     warp = PiecewiseAffineWarp(image, points, triangles)
-    with pytest.raises(UserError, match="finite"):
+    with pytest.raises(InputError, match="finite"):
         warp.render(np.full_like(points, np.nan))
-    with pytest.raises(UserError, match="finite"):
+    with pytest.raises(InputError, match="finite"):
         warp.render(points[:10])

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from nodeflow.cli import main
-from nodeflow.errors import UserError
+from nodes.errors import InputError
 from nodes.stereo.calibration import StereoCalibration
 from nodes.stereo.chessboard import render_board
 
@@ -67,20 +67,20 @@ def test_save_and_load_round_trip_and_size_check(tmp_path):
     back = StereoCalibration.load(tmp_path / "c.yaml")
     np.testing.assert_allclose(back.p2, calibration.p2)
     back.check_size((640, 480), "src")
-    with pytest.raises(UserError, match="frames are 320x240 but the calibration is for 640x480"):
+    with pytest.raises(InputError, match="frames are 320x240 but the calibration is for 640x480"):
         back.check_size((320, 240), "src")
 
 
 def test_malformed_calibration_files_are_refused_clearly(tmp_path):
-    with pytest.raises(UserError, match="no such file"):
+    with pytest.raises(InputError, match="no such file"):
         StereoCalibration.load(tmp_path / "none.yaml")
     (tmp_path / "junk.yaml").write_text("this: is: not: opencv\n")
-    with pytest.raises(UserError, match=r"junk\.yaml"):
+    with pytest.raises(InputError, match=r"junk\.yaml"):
         StereoCalibration.load(tmp_path / "junk.yaml")
     fs = cv2.FileStorage(str(tmp_path / "partial.yaml"), cv2.FILE_STORAGE_WRITE)
     fs.write("K1", K)
     fs.release()
-    with pytest.raises(UserError, match="'D1' is missing"):
+    with pytest.raises(InputError, match="'D1' is missing"):
         StereoCalibration.load(tmp_path / "partial.yaml")
     fs = cv2.FileStorage(str(tmp_path / "bad_r.yaml"), cv2.FILE_STORAGE_WRITE)
     for name, value in (
@@ -94,7 +94,7 @@ def test_malformed_calibration_files_are_refused_clearly(tmp_path):
     ):
         fs.write(name, value)
     fs.release()
-    with pytest.raises(UserError, match="not a rotation"):
+    with pytest.raises(InputError, match="not a rotation"):
         StereoCalibration.load(tmp_path / "bad_r.yaml")
 
 
