@@ -56,8 +56,7 @@ class StereoMatch(Calibrated):
         if mesh is self._matched:
             return None
         p = self.params
-        calibration = self.rig(camera)
-        calibration.check_size(frame.shape[::-1], f"{self.id} (left view)")
+        calibration = self.rig(camera).sized(frame.shape[::-1], f"{self.id} (left view)")
         calibration.check_size(right.shape[::-1], f"{self.id} (right view)")
         result = match_points(frame.gray, right.gray, mesh.vertices, mesh.triangles, calibration,
                               (p.min_depth, p.max_depth), p.window, p.max_jump)

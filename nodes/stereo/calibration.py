@@ -9,7 +9,7 @@ reprojection error, px) and, where rectified, ``R1, R2, P1, P2, Q``. Points in
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
@@ -28,7 +28,8 @@ class StereoCalibration:
     D1, D2 : (k,) float64 — OpenCV distortion coefficients (k = 4, 5, 8, 12 or 14)
     R : (3, 3) float64
     T : (3,) float64, mm
-    image_size : (int, int) — width, height, px
+    image_size : (int, int) or None — width, height, px; None when the file gave none
+        (taken from the first frame, :meth:`sized`)
     rms : float — RMS reprojection error of the calibration, px (NaN when not calibrated)
     """
 
@@ -38,7 +39,7 @@ class StereoCalibration:
     D2: np.ndarray
     R: np.ndarray
     T: np.ndarray
-    image_size: tuple[int, int]
+    image_size: tuple[int, int] | None
     rms: float = float("nan")
 
     @property
@@ -57,6 +58,8 @@ class StereoCalibration:
 
     def rectification(self) -> dict[str, np.ndarray]:
         """``R1, R2, P1, P2, Q`` of ``cv2.stereoRectify`` (no scaling: alpha 0)."""
+        if self.image_size is None:
+            raise InputError("the calibration gives no image size; rectification needs one")
         r1, r2, p1, p2, q, _, _ = cv2.stereoRectify(
             self.K1,
             self.D1,
@@ -94,60 +97,51 @@ class StereoCalibration:
 
     @classmethod
     def load(cls, path: str | Path) -> StereoCalibration:
-        """Read a file written by :meth:`save` or ``nodeflow calibrate`` (or any with the same keys)."""
+        """Read a stereo calibration as :meth:`save`, ``nodeflow calibrate`` or plain OpenCV write it.
+
+        Accepted: ``K1, D1, K2, D2`` or OpenCV's stereo sample naming ``M1, D1,
+        M2, D2`` (also ``cameraMatrix1``, ``distCoeffs1``, ...); ``R, T`` in the
+        same file or, as the sample writes them, in ``extrinsics.yml`` beside
+        an ``intrinsics.yml``; the image size as a matrix or a sequence
+        (``image_size``, ``imageSize``), as ``image_width``/``image_height``,
+        or absent (then taken from the first frame, see :meth:`sized`). A
+        single camera's file (``camera_matrix``) is refused with that said.
+
+        Raises
+        ------
+        InputError
+            Naming the file, the key and what is wrong with it.
+        """
         path = Path(path)
-        if not path.is_file():
-            raise InputError(f"calibration {path}: no such file")
-        try:
-            fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-        except cv2.error as exc:
-            raise InputError(
-                f"calibration {path}: not an OpenCV FileStorage file ({exc.msg.strip()})"
-            ) from None
-        if not fs.isOpened():
-            raise InputError(f"calibration {path}: not an OpenCV FileStorage file")
-        try:
-            values = {}
-            for name in ("K1", "D1", "K2", "D2", "R", "T", "image_size"):
-                node = fs.getNode(name)
-                if node.empty():
-                    raise InputError(f"calibration {path}: '{name}' is missing")
-                values[name] = node.mat()
-                if values[name] is None:
-                    raise InputError(f"calibration {path}: '{name}' is not a matrix")
-            rms_node = fs.getNode("rms")
-            rms = float(rms_node.real()) if not rms_node.empty() else float("nan")
-        finally:
-            fs.release()
-        shapes = {"K1": (3, 3), "K2": (3, 3), "R": (3, 3)}
-        for name, shape in shapes.items():
-            if values[name].shape != shape:
-                raise InputError(f"calibration {path}: '{name}' is {values[name].shape}, not {shape}")
-        if values["T"].size != 3 or values["image_size"].size != 2:
-            raise InputError(f"calibration {path}: 'T' must have 3 values and 'image_size' 2 (width, height)")
-        for name in ("D1", "D2"):
-            if values[name].size not in (4, 5, 8, 12, 14):
-                raise InputError(
-                    f"calibration {path}: '{name}' has {values[name].size} coefficients "
-                    "(OpenCV takes 4, 5, 8, 12 or 14)"
-                )
-        if any(not np.isfinite(v).all() for v in values.values()):
-            raise InputError(f"calibration {path}: contains NaN or infinity")
-        if abs(np.linalg.det(values["R"]) - 1.0) > 1e-3:
-            raise InputError(
-                f"calibration {path}: 'R' is not a rotation (determinant {np.linalg.det(values['R']):.4f})"
-            )
-        width, height = (int(v) for v in values["image_size"].ravel())
+        values = read_storage(path)
+        if not ({"R", "T"} & set(values)):
+            extrinsics = _extrinsics_beside(path)
+            if extrinsics is not None:
+                values = read_storage(extrinsics) | values
+        if "camera_matrix" in values and not _pick(values, "K1"):
+            raise InputError(f"calibration {path}: a single camera's calibration (camera_matrix); a stereo "
+                             "rig needs K1, D1, K2, D2, R and T (or M1, D1, M2, D2 with R and T)")
+        rig = {}
+        for name in ("K1", "D1", "K2", "D2", "R", "T"):
+            found = _pick(values, name)
+            if found is None:
+                where = " (nor in extrinsics.yml beside it)" if name in "RT" else ""
+                raise InputError(f"calibration {path}: '{name}' is missing{where}; names read: "
+                                 f"{', '.join(sorted(values)) or 'none (empty file)'}")
+            key, value = found
+            rig[name] = _matrix(path, key, value)
+        _check_rig(path, rig)
+        rms = values.get("rms")
         return cls(
-            values["K1"].astype(np.float64),
-            values["D1"].ravel().astype(np.float64),
-            values["K2"].astype(np.float64),
-            values["D2"].ravel().astype(np.float64),
-            values["R"].astype(np.float64),
-            values["T"].ravel().astype(np.float64),
-            (width, height),
-            rms,
-        )
+            rig["K1"], rig["D1"].ravel(), rig["K2"], rig["D2"].ravel(), rig["R"], rig["T"].ravel(),
+            _image_size(path, values), float(rms) if isinstance(rms, float | int) else float("nan"))
+
+    def sized(self, size: tuple[int, int], where: str) -> StereoCalibration:
+        """This calibration for frames of ``size`` (width, height): checked, or adopted when unknown."""
+        if self.image_size is None:
+            return replace(self, image_size=(int(size[0]), int(size[1])))
+        self.check_size(size, where)
+        return self
 
     def undistort(self, points: np.ndarray, view: int) -> np.ndarray:
         """(n, 2) pixels of ``view`` (0 left, 1 right) with lens distortion removed (same camera matrix)."""
@@ -156,3 +150,124 @@ class StereoCalibration:
             return np.asarray(points, np.float64)
         pts = np.asarray(points, np.float64).reshape(-1, 1, 2)
         return cv2.undistortPoints(pts, k, d, P=k).reshape(-1, 2)
+
+
+ALIASES = {
+    "K1": ("K1", "M1", "cameraMatrix1", "camera_matrix_left"),
+    "D1": ("D1", "dist1", "distCoeffs1", "distortion_coefficients_left"),
+    "K2": ("K2", "M2", "cameraMatrix2", "camera_matrix_right"),
+    "D2": ("D2", "dist2", "distCoeffs2", "distortion_coefficients_right"),
+    "R": ("R",),
+    "T": ("T",),
+}
+
+
+def read_storage(path: Path) -> dict[str, object]:
+    """Top-level entries of an OpenCV FileStorage file: matrices as arrays, sequences as lists."""
+    if not path.is_file():
+        raise InputError(f"calibration {path}: no such file")
+    if path.stat().st_size == 0:
+        raise InputError(f"calibration {path}: the file is empty")
+    try:
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+        opened = fs.isOpened()
+    except (cv2.error, SystemError) as exc:
+        detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"calibration {path}: not a readable OpenCV FileStorage file "
+                         f"(truncated or malformed: {detail})") from None
+    if not opened:
+        raise InputError(f"calibration {path}: not a readable OpenCV FileStorage file")
+    try:
+        root = fs.root()
+        names = root.keys()
+        return {key: _value(root.getNode(key)) for key in names}
+    finally:
+        fs.release()
+
+
+def _value(node: cv2.FileNode) -> object:
+    if node.isMap():
+        names = node.keys()
+        if "data" in names and ("rows" in names or "sizes" in names):
+            try:
+                return node.mat()
+            except cv2.error:
+                return None
+        return {key: _value(node.getNode(key)) for key in names}
+    if node.isSeq():
+        return [_value(node.at(i)) for i in range(node.size())]
+    if node.isInt() or node.isReal():
+        return node.real()
+    if node.isString():
+        return node.string()
+    return None
+
+
+def _pick(values: dict[str, object], name: str) -> tuple[str, object] | None:
+    for key in ALIASES[name]:
+        if values.get(key) is not None:
+            return key, values[key]
+    return None
+
+
+def _matrix(path: Path, key: str, value: object) -> np.ndarray:
+    try:
+        array = np.asarray(value, np.float64)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.dtype == object or array.size == 0:
+        raise InputError(f"calibration {path}: '{key}' is not a matrix of numbers")
+    if not np.isfinite(array).all():
+        raise InputError(f"calibration {path}: '{key}' contains NaN or infinity")
+    return array
+
+
+def _check_rig(path: Path, rig: dict[str, np.ndarray]) -> None:
+    for name in ("K1", "K2"):
+        k = rig[name]
+        if k.shape != (3, 3):
+            raise InputError(f"calibration {path}: '{name}' is {'x'.join(map(str, k.shape))}, not 3x3")
+        if k[0, 0] <= 0 or k[1, 1] <= 0 or not np.allclose(k[2], [0, 0, 1]):
+            raise InputError(f"calibration {path}: '{name}' is not a camera matrix (focal lengths "
+                             f"{k[0, 0]:g}, {k[1, 1]:g}; last row {k[2].tolist()}, expected [0, 0, 1])")
+    if rig["R"].shape != (3, 3):
+        raise InputError(f"calibration {path}: 'R' is {'x'.join(map(str, rig['R'].shape))}, not 3x3")
+    if abs(np.linalg.det(rig["R"]) - 1.0) > 1e-3:
+        raise InputError(f"calibration {path}: 'R' is not a rotation (determinant "
+                         f"{np.linalg.det(rig['R']):.4f})")
+    if rig["T"].size != 3:
+        raise InputError(f"calibration {path}: 'T' has {rig['T'].size} values, not 3")
+    if np.linalg.norm(rig["T"]) < 1e-9:
+        raise InputError(f"calibration {path}: 'T' is zero: the two cameras cannot be at one place")
+    for name in ("D1", "D2"):
+        if rig[name].size not in (4, 5, 8, 12, 14):
+            raise InputError(f"calibration {path}: '{name}' has {rig[name].size} coefficients "
+                             "(OpenCV takes 4, 5, 8, 12 or 14)")
+
+
+def _image_size(path: Path, values: dict[str, object]) -> tuple[int, int] | None:
+    for key in ("image_size", "imageSize"):
+        if values.get(key) is not None:
+            try:
+                size = np.asarray(values[key], np.float64).ravel()
+            except (TypeError, ValueError):
+                size = np.zeros(0)
+            if size.size != 2 or not np.isfinite(size).all() or (size <= 0).any():
+                raise InputError(f"calibration {path}: '{key}' must be two positive numbers "
+                                 "(width, height)")
+            return int(size[0]), int(size[1])
+    if "image_width" in values or "image_height" in values:
+        w, h = values.get("image_width"), values.get("image_height")
+        if not (isinstance(w, float | int) and isinstance(h, float | int) and w > 0 and h > 0):
+            raise InputError(f"calibration {path}: 'image_width' and 'image_height' must both be "
+                             "positive numbers")
+        return int(w), int(h)
+    return None
+
+
+def _extrinsics_beside(path: Path) -> Path | None:
+    """OpenCV's stereo sample writes ``intrinsics.yml`` and ``extrinsics.yml`` side by side."""
+    name = path.name.replace("intrinsics", "extrinsics")
+    candidates = [path.with_name(name)] if name != path.name else []
+    candidates += [path.with_name(f"extrinsics{suffix}") for suffix in (".yml", ".yaml", ".xml")]
+    return next((c for c in candidates if c != path and c.is_file()), None)

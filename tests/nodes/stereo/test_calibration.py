@@ -112,3 +112,68 @@ def test_too_few_boards_is_a_clear_error(tmp_path, capsys):
         ]
     )
     assert code != 0 and "only 0 pairs" in capsys.readouterr().err
+
+
+def _write(path, entries, size_as=None):
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    for name, value in entries.items():
+        fs.write(name, value)
+    if size_as == "sequence":
+        fs.startWriteStruct("image_size", cv2.FileNode_SEQ)
+        for v in (640, 480):
+            fs.write("", v)
+        fs.endWriteStruct()
+    elif size_as == "width_height":
+        fs.write("image_width", 640)
+        fs.write("image_height", 480)
+    fs.release()
+    return path
+
+
+RIG = {"K1": K, "D1": np.zeros(5), "K2": K, "D2": np.zeros(5), "R": RIG_R, "T": RIG_T.reshape(3, 1)}
+
+
+@pytest.mark.parametrize("size_as", ["sequence", "width_height"])
+def test_image_sizes_as_opencv_writes_them_are_read(tmp_path, size_as):
+    calibration = StereoCalibration.load(_write(tmp_path / "c.yaml", RIG, size_as))
+    assert calibration.image_size == (640, 480) and calibration.baseline_mm == pytest.approx(80.0, abs=0.1)
+
+
+def test_opencv_stereo_sample_naming_with_separate_extrinsics(tmp_path):
+    _write(tmp_path / "intrinsics.yml", {"M1": K, "D1": np.zeros((1, 5)), "M2": K, "D2": np.zeros((1, 5))})
+    _write(tmp_path / "extrinsics.yml", {"R": RIG_R, "T": RIG_T.reshape(3, 1)})
+    calibration = StereoCalibration.load(tmp_path / "intrinsics.yml")
+    np.testing.assert_allclose(calibration.K2, K)
+    np.testing.assert_allclose(calibration.T, RIG_T)
+    assert calibration.image_size is None
+    assert calibration.sized((640, 480), "left").image_size == (640, 480)
+    sized = calibration.sized((640, 480), "left")
+    with pytest.raises(InputError, match="frames are 320x240 but the calibration is for 640x480"):
+        sized.sized((320, 240), "left")
+
+
+BAD_FILES = [
+    ("empty", None, "the file is empty"),
+    ("truncated", None, "not a readable OpenCV FileStorage file|'D2' is not a matrix of numbers"),
+    ("mono", {"camera_matrix": K, "distortion_coefficients": np.zeros(5)}, "a single camera's calibration"),
+    ("k_size", RIG | {"K1": np.eye(2)}, "'K1' is 2x2, not 3x3"),
+    ("k_zero", RIG | {"K2": np.zeros((3, 3))}, "'K2' is not a camera matrix"),
+    ("t_zero", RIG | {"T": np.zeros((3, 1))}, "'T' is zero"),
+    ("t_size", RIG | {"T": np.zeros((2, 1)) + 1}, "'T' has 2 values, not 3"),
+    ("no_r", {k: v for k, v in RIG.items() if k != "R"}, "'R' is missing"),
+]
+
+
+@pytest.mark.parametrize(("name", "entries", "message"), BAD_FILES, ids=[b[0] for b in BAD_FILES])
+def test_every_malformed_calibration_names_the_key_and_the_problem(tmp_path, name, entries, message):
+    path = tmp_path / f"{name}.yaml"
+    if name == "empty":
+        path.write_text("")
+    elif name == "truncated":
+        full = _write(tmp_path / "full.yaml", RIG, "sequence").read_text()
+        path.write_text(full[: len(full) // 2])
+    else:
+        _write(path, entries, "sequence")
+    with pytest.raises(InputError, match=message) as info:
+        StereoCalibration.load(path)
+    assert str(path) in str(info.value) and "cv2" not in str(info.value)
