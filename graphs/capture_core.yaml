@@ -11,21 +11,24 @@ stream_inputs:
   frame: the frames
   init: first-frame feature points (44, px)
 nodes:
+  init:
+    type: PointsInFrame
+    inputs: {init: inputs.init, frame: inputs.frame}
   mesh:
     type: Delaunay
     params: {vertices: "${vertices}"}
-    inputs: {points: inputs.init}
+    inputs: {points: init.points}
   lk:
     type: LKTracker
     inputs:
       frame: inputs.frame
       prev_frame: inputs.frame@prev
       prev_points: features.points@prev
-      init: inputs.init
+      init: init.points
   anchor:
     type: LandmarkAnchor
     params: {debias: "${anchor_debias}"}
-    inputs: {frame: inputs.frame, points: lk.points, init: inputs.init}
+    inputs: {frame: inputs.frame, points: lk.points, init: init.points}
   pf:
     type: ParticleFilter
     inputs:
@@ -33,7 +36,7 @@ nodes:
       measurement: lk.points
       confidence: lk.confidence
       state: pf.state_out@prev
-      init: inputs.init
+      init: init.points
   guess:
     type: LaplacianInit
     inputs: {mesh: mesh.mesh@latest, points: pf.points, base: lm.vertices@prev,

@@ -26,7 +26,7 @@ import glob
 import itertools
 import json
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -52,8 +52,19 @@ def _camera_index(path: str) -> int | None:
     return None
 
 
-def decode_video(path: str, max_frames: int | None) -> Iterator[Decoded]:
-    """Yield (time in seconds, BGR frame, nominal fps) from a video file or a camera."""
+def is_pattern(path: str) -> bool:
+    """Whether ``path`` is a glob of images: it has glob characters and names no existing file."""
+    return glob.has_magic(path) and not Path(path).exists()
+
+
+def decode_video(path: str, max_frames: int | None,
+                 report: Callable[[str], None] | None = None) -> Iterator[Decoded]:
+    """Yield (time in seconds, BGR frame, nominal fps) from a video file or a camera.
+
+    A file that ends before the frame count in its header is told to
+    ``report`` with both numbers (a truncated or damaged file, or a header
+    that overstates, as some encoders write).
+    """
     index = _camera_index(path)
     if index is None and not Path(path).is_file():
         raise UserError(f"video file not found: {path}")
@@ -62,6 +73,7 @@ def decode_video(path: str, max_frames: int | None) -> Iterator[Decoded]:
         what = f"camera {index}" if index is not None else f"video {path}"
         raise UserError(f"cannot open {what} (not a video, unsupported codec or no such device)")
     fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
+    header = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if index is None else 0
     start = time.monotonic()
     n = 0
     try:
@@ -80,6 +92,9 @@ def decode_video(path: str, max_frames: int | None) -> Iterator[Decoded]:
         cap.release()
     if n == 0 and index is None:
         raise UserError(f"no frame could be decoded from {path} (corrupt or empty file)")
+    if report is not None and 0 < n < header and (max_frames is None or n < max_frames):
+        report(f"video {path}: decoding ended after {n} frames, its header says {header} "
+               "(truncated or damaged file, or an overstated header)")
 
 
 def decode_images(pattern: str, fps: float, max_frames: int | None) -> Iterator[Decoded]:
@@ -87,22 +102,30 @@ def decode_images(pattern: str, fps: float, max_frames: int | None) -> Iterator[
     files = sorted(glob.glob(pattern))
     if not files:
         raise UserError(f"no image matches {pattern}")
+    size = None
     for i, name in enumerate(files[:max_frames]):
         bgr = cv2.imread(name, cv2.IMREAD_COLOR)
         if bgr is None:
             raise UserError(f"cannot read image {name} (corrupt or not an image)")
+        if size is None:
+            size = bgr.shape[:2]
+        elif bgr.shape[:2] != size:
+            raise UserError(f"image {name} is {bgr.shape[1]}x{bgr.shape[0]} but the sequence's first, "
+                            f"{files[0]}, is {size[1]}x{size[0]}: an image sequence has one size")
         yield i / fps, bgr, fps
 
 
-def open_stream(path: str, fps: float, max_frames: int | None) -> Iterator[Decoded]:
-    if glob.has_magic(path):
+def open_stream(path: str, fps: float, max_frames: int | None,
+                report: Callable[[str], None] | None = None) -> Iterator[Decoded]:
+    """Frames of an image glob, a video file or a camera (see :func:`decode_video`)."""
+    if is_pattern(path):
         return decode_images(path, fps, max_frames)
-    return decode_video(path, max_frames)
+    return decode_video(path, max_frames, report)
 
 
 def stream_length(path: str, max_frames: int | None) -> int | None:
     """Frames the stream will give, if it can be known without decoding."""
-    if glob.has_magic(path):
+    if is_pattern(path):
         n = len(glob.glob(path))
     elif _camera_index(path) is None and Path(path).is_file():
         cap = cv2.VideoCapture(path)
@@ -135,17 +158,17 @@ class CameraPair(Source):
 
     def cache_token(self) -> str:
         parts = [file_token(name) for path in filter(None, (self.params.path, self.params.right))
-                 for name in (sorted(glob.glob(path)) if glob.has_magic(path) else [path])]
+                 for name in (sorted(glob.glob(path)) if is_pattern(path) else [path])]
         return json.dumps(parts)
 
     def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:
         p = self.params
-        left = open_stream(p.path, p.fps, p.max_frames)
+        left = open_stream(p.path, p.fps, p.max_frames, self.run.report.append)
         if p.right is None:
             for i, (t, bgr, fps) in enumerate(left):
                 yield round(t * 1e6), {"frame": Frame(i, t, bgr, fps)}
             return
-        right = open_stream(p.right, p.fps, p.max_frames)
+        right = open_stream(p.right, p.fps, p.max_frames, self.run.report.append)
         for i in itertools.count():
             a, b = next(left, None), next(right, None)
             if a is None and b is None:

@@ -19,6 +19,7 @@ from nodes.mesh_writer import Mesh3DWriter
 from nodes.metrics import Metrics
 from nodes.metrics3d import Metrics3D
 from nodes.particle_filter import ParticleFilter
+from nodes.points_in_frame import PointsInFrame
 from nodes.rbf_retarget import RBFRetarget
 from nodes.reference_metrics import ReferenceMetrics
 from nodes.render2d import Render2D
@@ -33,9 +34,9 @@ from nodes.tracking_monitor import TrackingMonitor
 from nodes.triangulate import Triangulate
 
 __nodeflow_nodes__ = [
-    CameraPair, SyntheticFace, SyntheticFace3D, LandmarksFile, ASMInit, MarkupSelect, Delaunay, LKTracker,
-    ParticleFilter, LaplacianInit, LMMeshTracker, LandmarkAnchor, LKVertexTracker, FeatureVertices,
-    TrackingMonitor, Metrics, ReferenceMetrics, CaptureWriter, CartoonTarget, HeadTarget, RBFRetarget,
-    Render2D, Deform3D, Render3D, RetargetWriter, Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch,
-    Triangulate, Metrics3D,
+    CameraPair, SyntheticFace, SyntheticFace3D, LandmarksFile, ASMInit, MarkupSelect, PointsInFrame,
+    Delaunay, LKTracker, ParticleFilter, LaplacianInit, LMMeshTracker, LandmarkAnchor,
+    LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics, ReferenceMetrics, CaptureWriter,
+    CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
+    Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
 ]

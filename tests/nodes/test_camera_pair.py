@@ -70,3 +70,37 @@ def test_stereo_videos_at_different_frame_rates_cannot_be_paired(tmp_path):
     node.open()
     with pytest.raises(UserError, match=r"30 frames/s but .*r\.avi at 25"):
         list(node.packets())
+
+
+def test_an_image_sequence_of_mixed_sizes_is_refused_naming_the_first_odd_frame(tmp_path):
+    for i in range(6):
+        size = (180, 320) if i % 2 else (360, 640)
+        cv2.imwrite(str(tmp_path / f"f{i:02d}.png"), np.full((*size, 3), 40, np.uint8))
+    with pytest.raises(UserError, match=r"f01\.png is 320x180 but the sequence's first, .*f00\.png, "
+                                        r"is 640x360"):
+        _packets(path=str(tmp_path / "*.png"))
+
+
+def test_a_truncated_video_is_reported_with_both_frame_counts(tmp_path):
+    path = tmp_path / "clip.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (64, 48))
+    rng = np.random.default_rng(0)
+    for _ in range(72):
+        writer.write(rng.integers(0, 255, (48, 64, 3), dtype=np.uint8))
+    writer.release()
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 3])
+    node, packets = _packets(path=str(path))
+    assert 0 < len(packets) < 72
+    assert node.run.report == [f"video {path}: decoding ended after {len(packets)} frames, its header "
+                               "says 72 (truncated or damaged file, or an overstated header)"]
+
+
+def test_a_file_whose_name_has_glob_characters_is_a_file(tmp_path):
+    path = tmp_path / "take [1].avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 25.0, (64, 48))
+    for i in range(5):
+        writer.write(np.full((48, 64, 3), i * 30, np.uint8))
+    writer.release()
+    node, packets = _packets(path=str(path))
+    assert len(packets) == 5 == node.length()
