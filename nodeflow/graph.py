@@ -17,6 +17,7 @@ def load_graph(
     out_dir: str | Path | None = None,
     registry: Registry = REGISTRY,
     require_inputs: bool = True,
+    allow_any_include: bool = False,
 ) -> CompiledGraph:
     """Load a graph file and compile it against the registry.
 
@@ -34,10 +35,13 @@ def load_graph(
         Where node types are looked up.
     require_inputs : bool
         False lets required inputs without a value be ``<name>`` placeholders.
+    allow_any_include : bool
+        Let ``include:`` name files outside the graph's folder and the shipped graphs.
 
     Raises
     ------
     nodeflow.errors.GraphInvalid
         Listing every problem found, each with file:line.
     """
-    return compile_graph(load_spec(path, inputs, overrides, out_dir, require_inputs), registry)
+    return compile_graph(load_spec(path, inputs, overrides, out_dir, require_inputs,
+                                   allow_any_include), registry)

@@ -46,6 +46,7 @@ from nodeflow.yamlio import LineDict, load_yaml_file, parse_scalar
 TOP_KEYS = ("name", "description", "inputs", "vars", "stream_inputs", "nodes", "outputs")
 NODE_KEYS = ("type", "params", "inputs", "static", "flow", "description")
 INCLUDE_KEYS = ("include", "with", "inputs", "description")
+SHIPPED_GRAPHS = Path(__file__).resolve().parents[1] / "graphs"
 INPUT_DECL_KEYS = ("default", "description", "required")
 REF_KEYS = ("from", "back_edge", "latest", "initial")
 STREAM_INPUTS_NODE = "inputs"
@@ -171,9 +172,11 @@ class GraphSpec:
 class _Builder:
     """Flattens one graph file and its includes into a :class:`GraphSpec`."""
 
-    def __init__(self, spec: GraphSpec, require_inputs: bool = True):
+    def __init__(self, spec: GraphSpec, require_inputs: bool = True,
+                 include_roots: list[Path] | None = None):
         self.spec = spec
         self.require_inputs = require_inputs
+        self.include_roots = include_roots
         self.aliases: dict[tuple[str, str], Ref | None] = {}
 
     def problem(self, loc: Location, message: str, **kw: Any) -> None:
@@ -191,14 +194,18 @@ class _Builder:
     ) -> dict[str, Ref] | None:
         """Add the nodes of ``path`` under ``prefix``; return its outputs (None if unreadable)."""
         doc, problems = load_yaml_file(path)
-        self.spec.problems.extend(problems)
+        top = prefix == ""
         fname = str(path)
+        if not top and (doc is None or not isinstance(doc, LineDict) or "nodes" not in doc):
+            self.problem(Location(fname), "not a graph file (a YAML mapping with a 'nodes:' section); "
+                         "its content is not shown")
+            return None
+        self.spec.problems.extend(problems)
         if doc is None:
             return None
         if not isinstance(doc, LineDict):
             self.problem(Location(fname, 1), "a graph file must be a mapping with a 'nodes:' section")
             return None
-        top = prefix == ""
         for key in doc:
             if key not in TOP_KEYS:
                 self.problem(
@@ -389,6 +396,12 @@ class _Builder:
             chain = " -> ".join(p.name for p in (*stack, target))
             self.problem(loc, f"include cycle: {chain}", node=full_id)
             return
+        if self.include_roots is not None and not any(target.is_relative_to(root)
+                                                      for root in self.include_roots):
+            self.problem(Location(fname, entry.line_of("include")),
+                         f"include {target} is outside the graph's folder and the shipped graphs",
+                         node=full_id, hint="--allow-any-include allows it")
+            return
         if not target.is_file():
             self.problem(Location(fname, entry.line_of("include")),
                          f"included graph file not found: {target}", node=full_id)
@@ -570,6 +583,7 @@ def load_spec(
     overrides: list[str] | None = None,
     out_dir: str | Path | None = None,
     require_inputs: bool = True,
+    allow_any_include: bool = False,
 ) -> GraphSpec:
     """Read a graph file into a flat :class:`GraphSpec`, collecting problems.
 
@@ -587,10 +601,14 @@ def load_spec(
     require_inputs : bool
         False fills required inputs that have no value with ``<name>``
         placeholders (to draw or list a graph without running it).
+    allow_any_include : bool
+        Let ``include:`` name any file; by default an include must lie in the
+        graph file's folder (or below it) or among the shipped graphs.
     """
     path = Path(path)
     spec = GraphSpec(file=str(path), name=path.stem)
-    builder = _Builder(spec, require_inputs)
+    roots = None if allow_any_include else [path.resolve().parent, SHIPPED_GRAPHS]
+    builder = _Builder(spec, require_inputs, roots)
     values = {k: parse_scalar(v) if isinstance(v, str) else v for k, v in (inputs or {}).items()}
     base_scope: dict[str, Any] = {"out": str(out_dir) if out_dir is not None else ""}
     outputs = builder.load(path, values, {k: Location(f"{CLI} -i {k}=") for k in values}, "", {},

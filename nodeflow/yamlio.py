@@ -72,7 +72,12 @@ def load_yaml_text(text: str, filename: str) -> tuple[Any, list[Problem]]:
         ``(document or None, problems)``; a syntax error gives ``None`` and one
         problem at the line where the parser stopped.
     """
-    loader = _LineLoader(text)
+    try:
+        loader = _LineLoader(text)
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        return None, [Problem(Location(filename, line),
+                              f"not a text file: character #x{exc.character:04x} is not allowed in YAML")]
     loader.problems = []
     loader.filename = filename
     try:
@@ -94,9 +99,16 @@ def load_yaml_text(text: str, filename: str) -> tuple[Any, list[Problem]]:
 def load_yaml_file(path: Path) -> tuple[Any, list[Problem]]:
     """Read and parse a YAML file; an unreadable file is a problem, not an exception."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        data = Path(path).read_bytes()
     except OSError as exc:
         return None, [Problem(Location(str(path)), f"cannot read graph file: {exc.strerror}")]
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        return None, [Problem(Location(str(path), line),
+                              f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+                              "graph files are UTF-8 YAML")]
     return load_yaml_text(text, str(path))
 
 
