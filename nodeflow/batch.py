@@ -12,6 +12,7 @@ nodes whose key changed, and its report says which were served from cache.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,11 +29,12 @@ from nodeflow.runtime import (
     SourceCheck,
     StaticStore,
     Stepper,
-    close_nodes,
     instantiate,
     open_node,
+    shut_down,
     slot_map,
 )
+from nodeflow.signals import Interrupted
 from nodeflow.validate import CompiledGraph
 
 
@@ -71,16 +73,20 @@ class BatchRunner:
         Where outputs are looked up and stored; None disables caching.
     strict : bool
         Check every packet against its port type.
+    stop : callable, optional
+        Asked before each node (or feedback loop); True stops the run with
+        :class:`~nodeflow.signals.Interrupted`.
     """
 
     def __init__(self, graph: CompiledGraph, run: RunContext | None = None,
                  profiler: Profiler | None = None, cache: Cache | None = None,
-                 strict: bool = False):
+                 strict: bool = False, stop: Callable[[], bool] | None = None):
         self.graph = graph
         self.run_context = run or RunContext(mode="batch")
         self.profiler = profiler or Profiler("batch")
         self.cache = cache
         self.strict = strict
+        self.stop = stop
         self.instances: dict[str, Node] = instantiate(graph, self.run_context)
         self.units = self._units()
         self.keys: dict[str, str] = {}
@@ -151,6 +157,8 @@ class BatchRunner:
         all_ts: list[int] = []
         try:
             for unit, key in zip(self.units, self.unit_keys, strict=True):
+                if self.stop is not None and self.stop():
+                    raise Interrupted()
                 cacheable = self._cacheable(unit)
                 produced = self.cache.get(key) if cacheable else None
                 if produced is not None:
@@ -175,12 +183,14 @@ class BatchRunner:
                         consumers[ref] -= 1
                         if consumers[ref] == 0 and ref not in keep:
                             streams.pop(ref, None)
-        except BaseException:
-            close_nodes(opened, raise_first=False)
-            self.profiler.finish()
+        except BaseException as exc:
+            try:
+                shut_down(self.run_context, opened, exc)
+            finally:
+                self.profiler.finish()
             raise
         try:
-            close_nodes(opened, raise_first=True)
+            shut_down(self.run_context, opened, None)
         finally:
             self.profiler.finish()
         outputs = {name: streams.get(ref, Stream()) for name, ref in g.outputs.items()}

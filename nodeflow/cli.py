@@ -66,6 +66,8 @@ def _add_graph_args(p: argparse.ArgumentParser) -> None:
                    help="value of a graph input (repeatable)")
     p.add_argument("-s", "--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                    help="override a parameter, or swap a node type with NODE.type=TYPE")
+    p.add_argument("--allow-any-include", action="store_true",
+                   help="let include: name files outside the graph's folder and the shipped graphs")
 
 
 def _add_executor_args(p: argparse.ArgumentParser) -> None:
@@ -106,6 +108,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--strict", action="store_true", help="type-check every packet")
     run.add_argument("--threads", type=int, default=1, metavar="N",
                      help="BLAS/OpenMP threads during the run (default 1; 0 = the libraries' default)")
+    run.add_argument("--force", action="store_true",
+                     help="replace an earlier run in the output folder (its files are removed first)")
+    run.add_argument("--allow-outside", action="store_true",
+                     help="let writers write outside the output folder (absolute or '..' paths)")
 
     batch = sub.add_parser("batch", help="run many clips through one graph (local or Dask)",
                            description="Run one graph per clip, each into OUT/<clip>/ with its manifest.")
@@ -143,7 +149,19 @@ def _parser() -> argparse.ArgumentParser:
         except Exception as exc:
             warnings.warn(f"nodeflow command plugin '{entry.name}' ({entry.value}) failed to load: {exc}",
                           stacklevel=1)
+    _debug_anywhere(sub)
     return parser
+
+
+def _debug_anywhere(sub: argparse._SubParsersAction) -> None:
+    """Accept ``--debug`` after the subcommand (and its sub-subcommands) too."""
+    for parser in sub.choices.values():
+        if not any("--debug" in action.option_strings for action in parser._actions):
+            parser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                                help="show tracebacks of internal errors")
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                _debug_anywhere(action)
 
 
 def _emit(text: str, out: Path | None) -> None:
@@ -182,19 +200,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise UsageError(str(exc)) from exc
         out_root = args.out or Path("runs") / args.graph.stem
         results, code = run_many(args.graph, name, values, out_root, inputs, args.set,
-                                 args.mode, cache, progress)
+                                 args.mode, cache, progress, replace=args.force,
+                                 allow_outside=args.allow_outside,
+                                 allow_any_include=args.allow_any_include)
         for r in results:
             line = f"{r.status:>11}  {r.name}  -> {r.out_dir}"
             print(line + (f"\n             {r.error}" if r.error else ""))
         ok = sum(r.status == "ok" for r in results)
         print(f"{ok} of {len(results)} clips succeeded; summary in {out_root / 'batch.json'}")
         return code
-    graph = load_graph(args.graph, inputs, args.set, args.out)
+    anywhere = args.allow_any_include
+    graph = load_graph(args.graph, inputs, args.set, args.out, allow_any_include=anywhere)
     out_dir = args.out or Path("runs") / graph.spec.name
     if args.out is None:
-        graph = load_graph(args.graph, inputs, args.set, out_dir)
+        graph = load_graph(args.graph, inputs, args.set, out_dir, allow_any_include=anywhere)
     outcome = run_graph(graph, out_dir, args.mode, cache, progress, args.strict, args.profile,
-                        args.threads or None)
+                        args.threads or None, replace=args.force, allow_outside=args.allow_outside)
     if args.profile and outcome.profiler is not None:
         print(outcome.profiler.table())
     if outcome.batch is not None:
@@ -205,6 +226,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(line)
     for line in written_lines(outcome.written, out_dir):
         print(line)
+    for path, why in outcome.discarded:
+        print(f"not written: {path} ({why})", file=sys.stderr)
     print(f"manifest: {out_dir / 'manifest.json'}")
     if outcome.error:
         print(f"error: {outcome.error}", file=sys.stderr)
@@ -228,7 +251,8 @@ def _clip_input(graph_path: Path, given: str | None, inputs: dict[str, str]) -> 
 def _run_tasks(tasks: list[Task], args: argparse.Namespace, out_root: Path, desc: str) -> list[dict]:
     executor = make_executor(args.executor, args.workers, args.scheduler)
     try:
-        results = run_tasks(tasks, executor, args.force, False if args.no_progress else None, desc)
+        results = run_tasks(tasks, executor, args.force, False if args.no_progress else None, desc,
+                            stop_file=out_root / ".stop")
     finally:
         executor.close()
     write_summary(results, out_root / "batch.json", executor.name)
@@ -284,7 +308,8 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set)
+    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set,
+                       allow_any_include=args.allow_any_include)
     print(f"{args.graph}: ok ({len(graph.nodes)} nodes, {len(graph.edges)} edges, "
           f"{len(graph.sources)} source{'s' if len(graph.sources) != 1 else ''})")
     return EXIT_OK
@@ -307,7 +332,8 @@ def _cmd_nodes(args: argparse.Namespace) -> int:
 
 
 def _cmd_graph(args: argparse.Namespace) -> int:
-    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set, require_inputs=False)
+    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set, require_inputs=False,
+                       allow_any_include=args.allow_any_include)
     if args.format == "png":
         if args.out is None:
             raise UsageError("--format png needs -o FILE.png")

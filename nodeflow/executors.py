@@ -18,7 +18,7 @@ import json
 import socket
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +28,7 @@ from nodeflow.cache import Cache
 from nodeflow.errors import EXIT_INVALID, EXIT_RUNTIME, GraphInvalid, NodeflowError
 from nodeflow.graph import load_graph
 from nodeflow.runs import combined_exit_code, run_graph
+from nodeflow.signals import Interrupted, finalising, handling_signals, stop_requested
 
 TASK_FILE = "task.json"
 TRIM_BYTES = 128 * 2**20
@@ -48,6 +49,7 @@ class Task:
     cache_dir: str | None = None
     profile: bool = True
     labels: dict[str, str] = field(default_factory=dict)
+    stop_file: str | None = None
 
     def identity(self) -> dict[str, Any]:
         """What makes a finished run of this task reusable."""
@@ -73,13 +75,18 @@ def run_task(task: Task, force: bool = False) -> dict[str, Any]:
     result: dict[str, Any] = {**task.labels, "out_dir": task.out_dir, "host": socket.gethostname()}
     if not force and is_done(task):
         return {**result, "status": "done", "exit_code": 0, "error": None, "seconds": 0.0}
+    if task.stop_file and Path(task.stop_file).exists():
+        return {**result, "status": "pending", "exit_code": None,
+                "error": "not run: the batch was stopped", "seconds": 0.0}
     folder = Path(task.out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / TASK_FILE).unlink(missing_ok=True)
     try:
         graph = load_graph(task.graph, task.inputs, list(task.overrides), folder)
         cache = Cache(task.cache_dir) if task.mode == "batch" and task.cache_dir else None
-        outcome = run_graph(graph, folder, task.mode, cache, progress=False, profile_json=task.profile)
+        stop = (lambda: Path(task.stop_file).exists()) if task.stop_file else None
+        outcome = run_graph(graph, folder, task.mode, cache, progress=False, profile_json=task.profile,
+                            replace=True, stop=stop)
         result.update(status=outcome.status, exit_code=outcome.exit_code, error=outcome.error,
                       frames=outcome.timestamps)
         if outcome.batch is not None:
@@ -104,6 +111,12 @@ class LocalExecutor:
     def map(self, tasks: list[Task], force: bool) -> Iterator[dict[str, Any]]:
         for task in tasks:
             yield run_task(task, force)
+            if stop_requested() is not None:
+                return
+
+    def stop(self) -> list[dict[str, Any]]:
+        """Nothing runs once ``map`` has returned: no clip is in flight."""
+        return []
 
     def close(self) -> None:
         """Nothing to release."""
@@ -121,6 +134,7 @@ class DaskExecutor:
         except ImportError as exc:
             raise NodeflowError("the dask executor needs dask.distributed (pip install distributed)") from exc
         self._cluster = None
+        self._futures: dict[Any, Task] = {}
         if address is None:
             # Dask starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB: glibc then returns every
             # large temporary (a frame, a warp map) to the OS and maps it again, which made the
@@ -138,15 +152,31 @@ class DaskExecutor:
     def map(self, tasks: list[Task], force: bool) -> Iterator[dict[str, Any]]:
         from distributed import as_completed
 
-        futures = {self.client.submit(run_task, t, force, pure=False): t for t in tasks}
-        for future in as_completed(futures):
-            task = futures[future]
-            try:
-                yield future.result()
-            except Exception as exc:
-                yield {**task.labels, "out_dir": task.out_dir, "status": "failed",
-                       "exit_code": EXIT_RUNTIME, "error": f"worker failed: {type(exc).__name__}: {exc}",
-                       "seconds": None}
+        self._futures = {self.client.submit(run_task, t, force, pure=False): t for t in tasks}
+        for future in as_completed(list(self._futures)):
+            task = self._futures.pop(future)
+            yield self._result(future, task)
+
+    def _result(self, future: Any, task: Task) -> dict[str, Any]:
+        try:
+            return future.result()
+        except Exception as exc:
+            return {**task.labels, "out_dir": task.out_dir, "status": "failed",
+                    "exit_code": EXIT_RUNTIME, "error": f"worker failed: {type(exc).__name__}: {exc}",
+                    "seconds": None}
+
+    def stop(self) -> list[dict[str, Any]]:
+        """Cancel the clips not started; wait for the running ones (told to stop by the stop file)."""
+        from distributed import wait
+
+        processing = {key for keys in self.client.processing().values() for key in keys}
+        running = [f for f in self._futures if f.key in processing]
+        pending = [f for f in self._futures if f.key not in processing]
+        self.client.cancel(pending)
+        wait(running, timeout=120)
+        results = [self._result(f, self._futures[f]) for f in running if f.done()]
+        self._futures = {}
+        return results
 
     def close(self) -> None:
         self.client.close()
@@ -163,21 +193,49 @@ def make_executor(name: str, workers: int = 2, address: str | None = None) -> Lo
 
 
 def run_tasks(tasks: list[Task], executor: LocalExecutor | DaskExecutor, force: bool = False,
-              progress: bool | None = None, desc: str = "runs") -> list[dict[str, Any]]:
-    """Every task through ``executor`` with a progress bar; results in task order."""
+              progress: bool | None = None, desc: str = "runs",
+              stop_file: Path | None = None) -> list[dict[str, Any]]:
+    """Every task through ``executor`` with a progress bar; results in task order.
+
+    Ctrl-C or SIGTERM stops the batch: the running clips end as
+    ``interrupted`` (with their manifests; on Dask through ``stop_file``,
+    which every task watches), the clips not started are ``pending``.
+    """
+    if stop_file is not None:
+        stop_file.unlink(missing_ok=True)
+        tasks = [replace(t, stop_file=str(stop_file)) for t in tasks]
     order = {t.out_dir: i for i, t in enumerate(tasks)}
     results: list[dict[str, Any]] = []
     disable = None if progress is None else not progress
-    with tqdm(total=len(tasks), desc=desc, unit="run", disable=disable) as bar:
-        for result in executor.map(tasks, force):
-            results.append(result)
-            bar.set_postfix_str(f"{result.get('status')}: {Path(result['out_dir']).name}")
-            bar.update()
+    with handling_signals(), tqdm(total=len(tasks), desc=desc, unit="run", disable=disable) as bar:
+        try:
+            for result in executor.map(tasks, force):
+                results.append(result)
+                bar.set_postfix_str(f"{result.get('status')}: {Path(result['out_dir']).name}")
+                bar.update()
+        except KeyboardInterrupt:
+            with finalising():
+                if stop_file is not None:
+                    stop_file.parent.mkdir(parents=True, exist_ok=True)
+                    stop_file.touch()
+                results.extend(executor.stop())
+        finally:
+            if stop_file is not None:
+                stop_file.unlink(missing_ok=True)
+    finished = {r["out_dir"] for r in results}
+    for task in tasks:
+        if task.out_dir not in finished:
+            results.append({**task.labels, "out_dir": task.out_dir, "status": "pending",
+                            "exit_code": None, "error": "not run: the batch was stopped",
+                            "seconds": None})
     return sorted(results, key=lambda r: order[r["out_dir"]])
 
 
 def exit_code(results: list[dict[str, Any]]) -> int:
-    """The exit code of these runs (:func:`nodeflow.runs.combined_exit_code`)."""
+    """The exit code of these runs (:func:`nodeflow.runs.combined_exit_code`); 130/143 when stopped."""
+    signum = stop_requested()
+    if signum is not None:
+        return Interrupted(signum).exit_code
     return combined_exit_code([(r["status"], r["exit_code"]) for r in results])
 
 

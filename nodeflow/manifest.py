@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import importlib.metadata
-import json
+import os
 import platform
 import re
 import sys
@@ -12,6 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from nodeflow import __version__
+from nodeflow.jsonfile import dumps
+from nodeflow.outdir import PARTIAL_PREFIX
 from nodeflow.validate import CompiledGraph
 
 
@@ -40,7 +42,8 @@ def now() -> str:
 def build_manifest(graph: CompiledGraph, mode: str, started: str, status: str,
                    error: str | None, profile: dict[str, Any], written: list[Path],
                    cache_status: dict[str, str] | None, out_dir: Path,
-                   report: list[str] | None = None) -> dict[str, Any]:
+                   report: list[str] | None = None,
+                   discarded: list[tuple[Path, str]] | None = None) -> dict[str, Any]:
     """Assemble the manifest of one run."""
     return {
         "nodeflow_manifest": 1,
@@ -59,11 +62,23 @@ def build_manifest(graph: CompiledGraph, mode: str, started: str, status: str,
         "timings": profile,
         "cache": cache_status,
         "report": list(report or []),
-        "outputs": [str(p.relative_to(out_dir)) if p.is_relative_to(out_dir) else str(p)
-                    for p in written],
+        "outputs": [_relative(p, out_dir) for p in written],
+        "discarded": [{"file": _relative(p, out_dir), "reason": why} for p, why in discarded or []],
     }
 
 
-def write_manifest(path: Path, manifest: dict[str, Any]) -> None:
+def _relative(path: Path, out_dir: Path) -> str:
+    return str(path.relative_to(out_dir)) if path.is_relative_to(out_dir) else str(path)
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to a partial file beside ``path``, then rename it into place."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(manifest, indent=2, default=str))
+    partial = path.parent / f"{PARTIAL_PREFIX}{path.name}"
+    partial.write_text(text)
+    os.replace(partial, path)
+
+
+def write_manifest(path: Path, manifest: dict[str, Any]) -> None:
+    """``manifest.json``, atomically; values JSON cannot hold (NaN, infinity) become null."""
+    write_text_atomic(path, dumps(manifest))

@@ -39,6 +39,7 @@ Examples
 from __future__ import annotations
 
 import inspect
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -47,6 +48,7 @@ from typing import Any, ClassVar
 from pydantic import BaseModel, ConfigDict
 
 from nodeflow.errors import UserError
+from nodeflow.outdir import PARTIAL_PREFIX
 from nodeflow.ports import Input, Output, Static
 
 
@@ -58,7 +60,14 @@ class NoParams(BaseModel):
 
 @dataclass
 class RunContext:
-    """What a node may know about the run it is part of.
+    """What a node may know about the run it is part of, and where its files go.
+
+    Files are written atomically: :meth:`output_path` hands out a partial
+    name beside the final one (``.partial.<name>``, the extension kept), and
+    :meth:`commit` — called by the scheduler once the nodes are closed —
+    renames every partial file to its final name, except the files of nodes
+    that failed, which are removed and listed in ``discarded``. A file is in
+    ``written`` only once it is complete.
 
     Attributes
     ----------
@@ -67,32 +76,77 @@ class RunContext:
     mode : str
         ``"stream"`` or ``"batch"``.
     written : list of Path
-        Files that nodes reported writing; listed in the run manifest.
+        Files completed by the run; listed in the run manifest.
     report : list of str
         Lines nodes want the user to see at the end of the run (accuracy,
         warnings); printed by ``nodeflow run`` and kept in the manifest.
+    owner : str or None
+        The node this view of the run belongs to (see :meth:`for_node`).
+    allow_outside : bool
+        Let writers write outside ``out_dir`` (absolute or ``..`` paths).
+    discarded : list of (Path, str)
+        Files not written because their node failed, with the reason.
     """
 
     out_dir: Path | None = None
     mode: str = "stream"
     written: list[Path] = field(default_factory=list)
     report: list[str] = field(default_factory=list)
+    owner: str | None = None
+    allow_outside: bool = False
+    discarded: list[tuple[Path, str]] = field(default_factory=list)
+    pending: dict[Path, tuple[Path, str | None]] = field(default_factory=dict)
+    failed: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.out_dir is not None:
             self.out_dir = Path(self.out_dir)
 
+    def for_node(self, node_id: str) -> RunContext:
+        """The same run (shared lists), with the files it hands out owned by ``node_id``."""
+        return replace(self, owner=node_id)
+
     def output_path(self, name: str | Path) -> Path:
-        """Resolve ``name`` inside the output folder, create its parent, record it."""
+        """The partial path to write ``name`` to (inside the output folder); its parent is created.
+
+        Raises
+        ------
+        UserError
+            When ``name`` is relative and the run has no folder, or leads
+            outside the folder (absolute, ``..``) and ``allow_outside`` is off.
+        """
         path = Path(name)
-        if not path.is_absolute():
-            if self.out_dir is None:
+        if self.out_dir is None:
+            if not path.is_absolute():
                 raise UserError(f"'{name}' is a relative output path but the run has no -o folder")
-            path = self.out_dir / path
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path not in self.written:
-            self.written.append(path)
-        return path
+            final = path
+        else:
+            final = self.out_dir / path
+            inside = os.path.normpath(final).startswith(os.path.normpath(self.out_dir) + os.sep)
+            if not inside and not self.allow_outside:
+                raise UserError(f"output path '{name}' leads outside the output folder {self.out_dir}; "
+                                "writers write inside -o (give a relative path without '..')")
+        final.parent.mkdir(parents=True, exist_ok=True)
+        partial = final.parent / f"{PARTIAL_PREFIX}{final.name}"
+        self.pending[final] = (partial, self.owner)
+        return partial
+
+    def mark_failed(self, owner: str, reason: str) -> None:
+        """Record that node ``owner`` failed: its files are discarded at :meth:`commit`."""
+        self.failed.setdefault(owner, reason)
+
+    def commit(self) -> None:
+        """Rename the complete partial files to their names; remove those of failed nodes."""
+        for final, (partial, owner) in list(self.pending.items()):
+            if owner is not None and owner in self.failed:
+                if partial.exists():
+                    partial.unlink()
+                self.discarded.append((final, f"node '{owner}' failed: {self.failed[owner]}"))
+            elif partial.exists():
+                os.replace(partial, final)
+                if final not in self.written:
+                    self.written.append(final)
+        self.pending.clear()
 
 
 class Node:

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import glob
 import json
+import signal
+from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +22,7 @@ from typing import Any
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from nodeflow import jsonfile
 from nodeflow.batch import BatchResult, BatchRunner
 from nodeflow.cache import Cache
 from nodeflow.errors import (
@@ -30,10 +33,12 @@ from nodeflow.errors import (
     NodeflowError,
 )
 from nodeflow.graph import load_graph
-from nodeflow.manifest import build_manifest, now, write_manifest
+from nodeflow.manifest import build_manifest, now, write_manifest, write_text_atomic
 from nodeflow.node import RunContext
+from nodeflow.outdir import OutputFolderError, claim
 from nodeflow.profile import Profiler
 from nodeflow.registry import REGISTRY, Registry
+from nodeflow.signals import Interrupted, finalising, handling_signals
 from nodeflow.stream import StreamRunner
 from nodeflow.validate import CompiledGraph
 
@@ -51,20 +56,23 @@ class RunOutcome:
     written: list[Path] = field(default_factory=list)
     report: list[str] = field(default_factory=list)
     timestamps: int = 0
+    discarded: list[tuple[Path, str]] = field(default_factory=list)
 
 
 def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
               cache: Cache | None = None, progress: bool | None = None,
               strict: bool = False, profile_json: bool = False,
-              threads: int | None = 1) -> RunOutcome:
+              threads: int | None = 1, replace: bool = False,
+              allow_outside: bool = False, stop: Callable[[], bool] | None = None) -> RunOutcome:
     """Run ``graph`` into ``out_dir`` and write its manifest.
 
     Parameters
     ----------
     graph : CompiledGraph
     out_dir : str or Path
-        Created if missing; receives the nodes' files, ``manifest.json`` and,
-        with ``profile_json``, ``profile.json``.
+        Created if missing and locked for the run (:func:`nodeflow.outdir.claim`);
+        receives the nodes' files, ``manifest.json`` and, with
+        ``profile_json``, ``profile.json``.
     mode : {"stream", "batch"}
     cache : Cache, optional
         Batch mode only.
@@ -79,16 +87,36 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
         threadpoolctl). 1 by default: nodes work on small arrays, where extra
         BLAS threads only contend for the cores (3x slower seen on 2 cores),
         and many-clip runs parallelise over clips instead. None leaves them.
+    replace : bool
+        Replace an earlier run in ``out_dir`` (its files are removed first)
+        instead of refusing.
+    allow_outside : bool
+        Let writers write outside ``out_dir``.
+    stop : callable, optional
+        Asked before every timestamp (stream mode) or node (batch mode); True
+        ends the run as interrupted, like Ctrl-C (a batch stopping its clips).
 
     Returns
     -------
     RunOutcome
         ``status`` is ``"ok"``, ``"failed"`` or ``"interrupted"``; errors are
         caught and described, never raised.
+
+    Raises
+    ------
+    OutputFolderError
+        ``out_dir`` cannot be used (nothing was run or written).
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    run = RunContext(out_dir, mode)
+    with claim(out_dir, replace) as _, handling_signals():
+        return _run_claimed(graph, out_dir, mode, cache, progress, strict, profile_json, threads,
+                            allow_outside, stop)
+
+
+def _run_claimed(graph: CompiledGraph, out_dir: Path, mode: str, cache: Cache | None,
+                 progress: bool | None, strict: bool, profile_json: bool, threads: int | None,
+                 allow_outside: bool, stop: Callable[[], bool] | None) -> RunOutcome:
+    run = RunContext(out_dir, mode, allow_outside=allow_outside)
     profiler = Profiler(mode)
     started = now()
     outcome = RunOutcome("ok", EXIT_OK, out_dir, profiler=profiler, written=run.written,
@@ -98,28 +126,34 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     try:
         with limiter:
             if mode == "stream":
-                _stream(graph, run, profiler, strict, progress, outcome)
+                _stream(graph, run, profiler, strict, progress, outcome, stop)
             else:
-                outcome.batch = BatchRunner(graph, run, profiler, cache, strict).run()
+                outcome.batch = BatchRunner(graph, run, profiler, cache, strict, stop).run()
                 cache_status = outcome.batch.status
-    except KeyboardInterrupt:
-        outcome.status, outcome.exit_code = "interrupted", EXIT_INTERRUPTED
-        outcome.error = "interrupted (Ctrl-C); outputs written so far are kept"
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        outcome.status = "interrupted"
+        outcome.exit_code = Interrupted(signum).exit_code
+        outcome.error = (f"interrupted ({'Ctrl-C' if signum == signal.SIGINT else 'SIGTERM'}); "
+                         "the outputs written so far are kept")
     except NodeflowError as exc:
         outcome.status, outcome.exit_code, outcome.error = "failed", exc.exit_code, str(exc)
     finally:
-        profiler.finish()
-        summary = profiler.summary()
-        if profile_json:
-            (out_dir / "profile.json").write_text(json.dumps(summary, indent=2))
-        write_manifest(out_dir / "manifest.json", build_manifest(
-            graph, mode, started, outcome.status, outcome.error, summary, run.written,
-            cache_status, out_dir, run.report))
+        with finalising():
+            run.commit()
+            outcome.discarded = list(run.discarded)
+            profiler.finish()
+            summary = profiler.summary()
+            if profile_json:
+                write_text_atomic(out_dir / "profile.json", jsonfile.dumps(summary))
+            write_manifest(out_dir / "manifest.json", build_manifest(
+                graph, mode, started, outcome.status, outcome.error, summary, run.written,
+                cache_status, out_dir, run.report, run.discarded))
     return outcome
 
 
 def _stream(graph: CompiledGraph, run: RunContext, profiler: Profiler, strict: bool,
-            progress: bool | None, outcome: RunOutcome) -> None:
+            progress: bool | None, outcome: RunOutcome, stop: Callable[[], bool] | None) -> None:
     """Stream the graph with a progress bar; the runner is closed however the loop ends."""
     runner = StreamRunner(graph, run, profiler, strict)
     bar = tqdm(total=runner.total(), unit="frame", desc=graph.spec.name,
@@ -128,6 +162,8 @@ def _stream(graph: CompiledGraph, run: RunContext, profiler: Profiler, strict: b
     try:
         for _ in frames:
             bar.update()
+            if stop is not None and stop():
+                raise Interrupted()
     finally:
         frames.close()
         bar.close()
@@ -175,7 +211,9 @@ class ClipOutcome:
 def run_many(path: str | Path, over_name: str, values: list[Any], out_root: str | Path,
              inputs: dict[str, Any] | None = None, overrides: list[str] | None = None,
              mode: str = "batch", cache: Cache | None = None, progress: bool | None = None,
-             registry: Registry = REGISTRY) -> tuple[list[ClipOutcome], int]:
+             registry: Registry = REGISTRY, replace: bool = False,
+             allow_outside: bool = False,
+             allow_any_include: bool = False) -> tuple[list[ClipOutcome], int]:
     """Run the graph once per value of input ``over_name``, each into its own folder.
 
     Returns the outcomes and the exit code: 0 when all succeeded, 3 when some
@@ -188,11 +226,17 @@ def run_many(path: str | Path, over_name: str, values: list[Any], out_root: str 
         out_dir = out_root / name
         clip_inputs = dict(inputs or {}) | {over_name: value}
         try:
-            graph = load_graph(path, clip_inputs, overrides, out_dir, registry)
+            graph = load_graph(path, clip_inputs, overrides, out_dir, registry,
+                               allow_any_include=allow_any_include)
         except GraphInvalid as exc:
             results.append(ClipOutcome(name, value, "invalid", exc.exit_code, out_dir, str(exc)))
             continue
-        outcome = run_graph(graph, out_dir, mode, cache, progress)
+        try:
+            outcome = run_graph(graph, out_dir, mode, cache, progress, replace=replace,
+                                allow_outside=allow_outside)
+        except OutputFolderError as exc:
+            results.append(ClipOutcome(name, value, "failed", exc.exit_code, out_dir, str(exc)))
+            continue
         results.append(ClipOutcome(name, value, outcome.status, outcome.exit_code, out_dir,
                                    outcome.error))
         if outcome.status == "interrupted":

@@ -22,12 +22,13 @@ from typing import Any
 from nodeflow.errors import NodeFailed, UserError
 from nodeflow.node import Node, RunContext
 from nodeflow.profile import NodeStats, Profiler
+from nodeflow.signals import finalising
 from nodeflow.validate import CompiledGraph
 
 
 def instantiate(graph: CompiledGraph, run: RunContext) -> dict[str, Node]:
-    """Create (but do not open) one instance per node."""
-    return {nid: cn.cls(nid, cn.params, None, run) for nid, cn in graph.nodes.items()}
+    """Create (but do not open) one instance per node, each with its own view of ``run``."""
+    return {nid: cn.cls(nid, cn.params, None, run.for_node(nid)) for nid, cn in graph.nodes.items()}
 
 
 class StaticStore:
@@ -71,19 +72,36 @@ def open_node(graph: CompiledGraph, instances: dict[str, Node], statics: StaticS
 def close_nodes(instances: Iterable[Node], raise_first: bool) -> None:
     """Close every node (also after errors, so files are flushed).
 
-    With ``raise_first``, the first node whose ``close()`` raised is reported
-    as :class:`NodeFailed` once all are closed (a node may report a result of
-    the whole run there, such as "no face in the clip"); otherwise close
-    errors give way to the error already being handled.
+    A node whose ``close()`` raised is marked failed in its run context (its
+    files are discarded at commit). With ``raise_first``, the first such
+    node is reported as :class:`NodeFailed` once all are closed (a node may
+    report a result of the whole run there, such as "no face in the clip");
+    otherwise close errors give way to the error already being handled.
     """
     failures: list[NodeFailed] = []
     for node in instances:
         try:
             node.close()
         except Exception as exc:
+            node.run.mark_failed(node.id, f"{type(exc).__name__}: {exc}")
             failures.append(NodeFailed(node.id, node.type_name, None, exc, phase="closing"))
     if failures and raise_first:
         raise failures[0]
+
+
+def shut_down(run: RunContext, opened: list[Node], error: BaseException | None) -> None:
+    """Close the opened nodes and commit the run's files, with signals held off.
+
+    ``error`` is what ended the run early (None when it finished): a failed
+    node's files are discarded, and close errors give way to it.
+    """
+    with finalising():
+        if isinstance(error, NodeFailed):
+            run.mark_failed(error.node_id, str(error.cause))
+        try:
+            close_nodes(opened, raise_first=error is None)
+        finally:
+            run.commit()
 
 
 def slot_map(graph: CompiledGraph) -> dict[tuple[str, str], int]:

@@ -7,7 +7,6 @@ framework benchmark possible, and are useful glue in real graphs.
 from __future__ import annotations
 
 import csv
-import json
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -15,6 +14,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodeflow import jsonfile
 from nodeflow.node import Node, Source
 from nodeflow.ports import Array, Input, Output, Value
 
@@ -179,9 +179,7 @@ class CsvWriter(Node):
         self._file.flush()
 
     def close(self) -> None:
-        if getattr(self, "_file", None) is not None:
-            self._file.close()
-            self._file = None
+        self._file.close()
 
 
 class NpzWriter(Node):
@@ -207,7 +205,7 @@ class NpzWriter(Node):
         self._values.append(x)
 
     def close(self) -> None:
-        if getattr(self, "_values", None):
+        if self._values:
             np.savez(self.run.output_path(self.params.path),
                      timestamps=np.asarray(self._timestamps), x=np.stack(self._values))
 
@@ -238,11 +236,11 @@ class JsonSummary(Node):
         self._values.append(flat)
 
     def close(self) -> None:
-        if not getattr(self, "_values", None):
+        if not self._values:
             return
         values = np.concatenate(self._values)
         counts, edges = np.histogram(np.abs(values), bins=self.params.bins)
         doc = {"frames": len(self._means), "mean": float(values.mean()), "min": float(values.min()),
                "max": float(values.max()), "per_frame": self._means,
                "histogram": {"edges": edges.tolist(), "counts": counts.tolist()}}
-        self.run.output_path(self.params.path).write_text(json.dumps(doc, indent=1))
+        self.run.output_path(self.params.path).write_text(jsonfile.dumps(doc, indent=1))

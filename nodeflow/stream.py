@@ -22,9 +22,9 @@ from nodeflow.runtime import (
     SourceCheck,
     StaticStore,
     Stepper,
-    close_nodes,
     instantiate,
     open_node,
+    shut_down,
     slot_map,
 )
 from nodeflow.validate import CompiledGraph, FlowSpec
@@ -133,15 +133,15 @@ class StreamRunner:
                 self.profiler.frame_samples.append(clock() - t0)
                 self.timestamps_done += 1
                 yield ts, {name: values[s] for name, s in out_slots.items() if values[s] is not None}
-        except BaseException:
-            self._shut(raise_close_errors=False)
+        except BaseException as exc:
+            self._shut(exc)
             raise
-        self._shut(raise_close_errors=True)
+        self._shut(None)
 
-    def _shut(self, raise_close_errors: bool) -> None:
+    def _shut(self, error: BaseException | None) -> None:
         for feed in self.feeds:
             feed.stop()
         try:
-            close_nodes(self.opened, raise_close_errors)
+            shut_down(self.run_context, self.opened, error)
         finally:
             self.profiler.finish()

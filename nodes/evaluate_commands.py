@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nodeflow import jsonfile
 from nodeflow.errors import EXIT_OK, UserError
 from nodes.evaluation.reference import (
     ReferenceScore,
@@ -107,7 +108,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     summary = score.summary()
     report = {"reference": str(reference), "summary": summary, "nme": per_frame_json(score.capture),
               "trackers_nme": per_frame_json(score.trackers), "valid": score.valid.tolist()}
-    (run_dir / "reference_score.json").write_text(json.dumps(report, indent=1))
+    (run_dir / "reference_score.json").write_text(jsonfile.dumps(report, indent=1))
     if not args.no_plot:
         plot_score(score, f"{run_dir.name} against {reference.name}", run_dir / "reference_nme.png")
 

@@ -21,12 +21,12 @@ YAML::
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodeflow import jsonfile
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 from nodes.evaluation.histogram import ErrorHistogram, drift, last_vs_frame10
@@ -129,7 +129,7 @@ class Metrics(Node):
     def close(self) -> None:
         s = self.summary()
         if self.run.out_dir is not None:
-            self.run.output_path(self.params.path).write_text(json.dumps(s, indent=2))
+            self.run.output_path(self.params.path).write_text(jsonfile.dumps(s))
         if "vertex_error_px" in s:
             v, f = s["vertex_error_px"], s["feature_error_px"]
             self.run.report.append(

@@ -17,12 +17,12 @@ YAML::
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodeflow import jsonfile
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 from nodes.evaluation.histogram import ErrorHistogram
@@ -81,7 +81,7 @@ class Metrics3D(Node):
     def close(self) -> None:
         s = self.summary()
         if self.run.out_dir is not None:
-            self.run.output_path(self.params.path).write_text(json.dumps(s, indent=2))
+            self.run.output_path(self.params.path).write_text(jsonfile.dumps(s))
         parts = []
         if "vertex_error_mm" in s:
             e = s["vertex_error_mm"]

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nodeflow import jsonfile
 from nodeflow.cache import file_token
 from nodeflow.node import Node
 from nodeflow.ports import Input
@@ -99,7 +100,7 @@ class ReferenceMetrics(Node):
         }
         self._points = []
         if self.run.out_dir is not None:
-            self.run.output_path(self.params.path).write_text(json.dumps(doc, indent=2))
+            self.run.output_path(self.params.path).write_text(jsonfile.dumps(doc))
 
         self.run.report.append(
             f"reference: NME mean {percent(s['nme_mean'])}, p95 {percent(s['nme_p95'])}, worst valid frame "

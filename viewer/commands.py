@@ -10,11 +10,14 @@ Registered through the ``nodeflow.commands`` entry point::
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 import cv2
 
 from nodeflow.errors import EXIT_OK, UserError
+from nodeflow.outdir import PARTIAL_PREFIX
+from nodes.io.video import check_video
 from nodes.pyvista_backend import has_display, pyvista
 from viewer.run_data import load_run
 
@@ -92,9 +95,11 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _movie(scene, path: Path, fps: float) -> None:
+    """Render every frame into the MP4 ``path``: written beside it, checked, then renamed into place."""
     from tqdm import tqdm
 
     path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.parent / f"{PARTIAL_PREFIX}{path.name}"
     writer = None
     try:
         for t in tqdm(range(scene.run.frames), desc="movie", unit="frame", leave=False):
@@ -102,10 +107,19 @@ def _movie(scene, path: Path, fps: float) -> None:
             image = scene.image()
             if writer is None:
                 h, w = image.shape[:2]
-                writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+                writer = cv2.VideoWriter(str(partial), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
                 if not writer.isOpened():
                     raise UserError(f"cannot open {path} for writing an MP4")
             writer.write(image)
+        if writer is not None:
+            writer.release()
+            writer = None
+            try:
+                check_video(partial, scene.run.frames, str(path))
+            except OSError as exc:
+                raise UserError(str(exc)) from exc
+            os.replace(partial, path)
     finally:
         if writer is not None:
             writer.release()
+        partial.unlink(missing_ok=True)

@@ -54,7 +54,7 @@ def test_run_stream_and_batch_with_cache(graph_file, tmp_path, capsys):
     assert "mean ms" in text and "manifest:" in text
     assert (out / "profile.json").is_file() and (out / "values.csv").is_file()
     cache = tmp_path / "cache"
-    args = ["run", str(path), "-o", str(out), "--mode", "batch", "--cache-dir", str(cache)]
+    args = ["run", str(path), "-o", str(out), "--mode", "batch", "--cache-dir", str(cache), "--force"]
     assert main(args) == 0
     assert "3 nodes ran, 0 from cache" in capsys.readouterr().out
     assert main([*args, "-s", "a.gain=3"]) == 0
@@ -169,3 +169,39 @@ def test_plugin_commands_come_from_entry_points_and_a_broken_one_only_warns(monk
     with pytest.warns(UserWarning, match="'broken'.*failed to load"):
         assert main(["hello", "--who", "nodeflow"]) == 0
     assert "hello nodeflow" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (b"nodes:\n  a: {type: Counter}\x00\n", "graph.yaml:2: not a text file: character #x0000"),
+    (b"nodes:\n  a: {type: Coun\xff\xfeter}\n", "graph.yaml:2: not UTF-8 text (byte 0xff at offset 23)"),
+])
+def test_a_graph_that_is_not_utf8_text_is_a_usage_error(tmp_path, capsys, content, message):
+    path = tmp_path / "graph.yaml"
+    path.write_bytes(content)
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "internal error" not in err
+
+
+def test_an_include_outside_the_graphs_folder_is_refused_and_never_quoted(tmp_path, capsys):
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:$6$hash:19000:0:99999:7:::\nsecond: line\n")
+    folder = tmp_path / "graphs"
+    folder.mkdir()
+    graph = folder / "g.yaml"
+    graph.write_text("inputs:\n  core: {default: none.yaml}\nnodes:\n  src: {type: Counter}\n"
+                     "  c: {include: '${core}', inputs: {x: src.value}}\n")
+    assert main(["validate", str(graph), "-i", f"core={secret}"]) == 2
+    err = capsys.readouterr().err
+    assert "is outside the graph's folder and the shipped graphs" in err and "--allow-any-include" in err
+    assert main(["validate", str(graph), "-i", f"core={secret}", "--allow-any-include"]) == 2
+    err = capsys.readouterr().err
+    assert "not a graph file" in err and "its content is not shown" in err
+    assert "root" not in err.replace(str(tmp_path), "") and "second" not in err
+
+
+def test_debug_is_accepted_after_the_subcommand(tmp_path, capsys):
+    path = tmp_path / "graph.yaml"
+    path.write_text("nodes:\n  a: {type: Counter}\n")
+    assert main(["validate", str(path), "--debug"]) == 0
+    assert main(["--debug", "validate", str(path)]) == 0

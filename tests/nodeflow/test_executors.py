@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -98,3 +99,65 @@ def test_batch_command_needs_to_know_the_clip_input(tmp_path, capsys):
     assert "--clip-input" in capsys.readouterr().err
     assert main(["batch", str(path), "3", "--clip-input", "cuont", "-o", str(tmp_path / "o")]) == 2
     assert "did you mean 'count'" in capsys.readouterr().err
+
+
+SLOW = """
+    name: slow
+    inputs:
+      count: {required: true}
+    nodes:
+      src: {type: Counter, params: {count: "${count}"}}
+      slow: {type: Sleep, params: {ms: 4}, inputs: {x: src.value}}
+      csv: {type: CsvWriter, params: {path: rows.csv}, inputs: {x: slow.y}}
+"""
+
+
+def _interrupt_batch(tmp_path, executor: list[str], clips: list[str]):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    graph = tmp_path / "slow.yaml"
+    graph.write_text(textwrap.dedent(SLOW))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "nodeflow.cli", "batch", str(graph), *clips, "-o", str(out),
+               "--no-progress", *executor]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=os.environ | {"PYTHONUNBUFFERED": "1"})
+    deadline = time.time() + 90
+    first = out / clips[0] / ".partial.rows.csv"
+    while time.time() < deadline and (not first.exists() or first.stat().st_size < 100):
+        time.sleep(0.05)
+    assert first.exists(), proc.stderr.read() if proc.poll() is not None else "no rows yet"
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=180)
+    assert proc.returncode == 130, stdout + stderr
+    assert "Traceback" not in stderr
+    runs = {Path(r["out_dir"]).name: r for r in json.loads((out / "batch.json").read_text())["runs"]}
+    return out, runs
+
+
+def _assert_interrupted_clip(folder):
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted"
+    rows = (folder / "rows.csv").read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(len(rows) - 1))
+
+
+def test_ctrl_c_stops_a_local_batch_and_records_every_clip(tmp_path):
+    out, runs = _interrupt_batch(tmp_path, [], ["5000", "7", "8"])
+    assert runs["5000"]["status"] == "interrupted"
+    assert runs["7"]["status"] == runs["8"]["status"] == "pending"
+    _assert_interrupted_clip(out / "5000")
+    assert not (out / "7").exists()
+
+
+def test_ctrl_c_stops_a_dask_batch_and_records_every_clip(tmp_path):
+    out, runs = _interrupt_batch(tmp_path, ["--executor", "dask", "--workers", "1"], ["5000", "6000", "9"])
+    assert runs["5000"]["status"] == "interrupted"
+    assert runs["6000"]["status"] == runs["9"]["status"] == "pending"
+    _assert_interrupted_clip(out / "5000")
+    assert not (out / "6000" / "manifest.json").exists()
+    assert not (out / ".stop").exists()

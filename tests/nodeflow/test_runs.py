@@ -75,6 +75,13 @@ def test_expand_over_globs_and_lists(tmp_path):
     assert values[2] == "extra"
 
 
+def _wait_for_rows(path: Path, size: int = 200, timeout: float = 30) -> None:
+    deadline = time.time() + timeout
+    while time.time() < deadline and (not path.exists() or path.stat().st_size < size):
+        time.sleep(0.05)
+    assert path.exists(), f"{path} never appeared"
+
+
 def test_ctrl_c_ends_cleanly_and_keeps_outputs(write, tmp_path):
     path = write("""
         nodes:
@@ -86,10 +93,8 @@ def test_ctrl_c_ends_cleanly_and_keeps_outputs(write, tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "nodeflow.cli", "run", str(path), "-o", str(out),
                              "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"})
-    deadline = time.time() + 30
     rows = out / "rows.csv"
-    while time.time() < deadline and (not rows.exists() or rows.stat().st_size < 200):
-        time.sleep(0.05)
+    _wait_for_rows(out / ".partial.rows.csv")
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=30)
     assert proc.returncode == 130, stderr
@@ -100,3 +105,90 @@ def test_ctrl_c_ends_cleanly_and_keeps_outputs(write, tmp_path):
     assert len(lines) > 2
     values = np.array([float(line.split(",")[1]) for line in lines[1:]])
     np.testing.assert_array_equal(values, np.arange(len(values)))
+
+
+def _limited(limit_bytes: int):
+    import resource
+
+    def apply() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+    return apply
+
+
+def test_a_file_size_limit_fails_the_run_and_lists_no_broken_file(write, tmp_path):
+    path = write("""
+        nodes:
+          src: {type: Counter, params: {count: 400, size: 200}}
+          one: {type: Counter, params: {count: 400}}
+          csv: {type: CsvWriter, params: {path: big.csv}, inputs: {x: src.value}}
+          npz: {type: NpzWriter, params: {path: small.npz}, inputs: {x: one.value}}
+          sum: {type: JsonSummary, inputs: {x: src.value}}
+    """)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "nodeflow.cli", "run", str(path), "-o", str(out),
+                           "--no-progress"], capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limited(300 * 1024))
+    assert proc.returncode == 1, proc.stderr
+    assert "File too large" in proc.stderr and "not written: " in proc.stderr
+    assert "big.csv" in proc.stderr and "wrote " + str(out / "big.csv") not in proc.stdout
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "failed"
+    assert "big.csv" not in manifest["outputs"] and manifest["discarded"][0]["file"] == "big.csv"
+    assert sorted(manifest["outputs"]) == ["small.npz", "summary.json"]
+    failed_at = int(manifest["error"].split("at timestamp ")[1].split(":")[0])
+    assert np.load(out / "small.npz")["x"].shape[0] in (failed_at, failed_at + 1)
+    assert not (out / "big.csv").exists() and not list(out.glob(".partial.*"))
+
+
+def test_a_video_cut_short_by_a_file_size_limit_is_an_error_naming_it(tmp_path):
+    script = tmp_path / "video.py"
+    script.write_text(f"""
+import numpy as np
+from pathlib import Path
+from nodeflow.node import RunContext
+from nodes.io.video import FrameWriter
+run = RunContext(Path({str(tmp_path / 'out')!r}))
+writer = FrameWriter(run, "clip.mp4")
+rng = np.random.default_rng(0)
+for i in range(60):
+    writer.write(rng.integers(0, 255, (240, 320, 3), dtype=np.uint8), i, 25.0)
+try:
+    writer.close()
+except OSError as exc:
+    print("error:", exc)
+""")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limited(200 * 1024))
+    assert "error: clip.mp4: the video cannot be read back after 60 were written" in proc.stdout, \
+        proc.stdout + proc.stderr
+
+
+def test_a_writer_failing_at_frame_n_leaves_the_other_outputs_whole(load, write, tmp_path, registry):
+    from nodeflow.stdlib import CsvWriter
+
+    class FailingCsvWriter(CsvWriter):
+        """CsvWriter that fails at timestamp 7."""
+
+        def process(self, timestamp, x):
+            if timestamp == 7:
+                raise OSError("disk gone")
+            return super().process(timestamp, x)
+
+    registry.register(FailingCsvWriter)
+    out = tmp_path / "out"
+    graph = load(write("""
+        nodes:
+          src: {type: Counter, params: {count: 20}}
+          bad: {type: FailingCsvWriter, params: {path: bad.csv}, inputs: {x: src.value}}
+          good: {type: CsvWriter, params: {path: good.csv}, inputs: {x: src.value}}
+          npz: {type: NpzWriter, params: {path: good.npz}, inputs: {x: src.value}}
+    """), out_dir=out)
+    outcome = run_graph(graph, out, progress=False)
+    assert outcome.status == "failed" and "node 'bad'" in outcome.error and "disk gone" in outcome.error
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "failed" and sorted(manifest["outputs"]) == ["good.csv", "good.npz"]
+    assert manifest["discarded"] == [{"file": "bad.csv", "reason": "node 'bad' failed: disk gone"}]
+    assert not (out / "bad.csv").exists()
+    rows = (out / "good.csv").read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(7))
+    np.testing.assert_array_equal(np.load(out / "good.npz")["timestamps"], np.arange(7))

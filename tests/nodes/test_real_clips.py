@@ -45,6 +45,10 @@ def test_clip_without_a_face_ends_with_a_message_and_exit_code_4(shared_data, tm
     assert "no face was found" in err and "Traceback" not in err
     assert json.loads((out / "manifest.json").read_text())["status"] == "failed"
 
+    def strict(constant):
+        raise AssertionError(f"metrics.json holds a bare {constant}")
+    assert json.loads((out / "metrics.json").read_text(), parse_constant=strict)["jitter_px"] is None
+
 
 def test_tracking_resumes_when_the_face_comes_back(shared_data, tmp_path):
     import cv2

@@ -87,6 +87,7 @@ def test_render2d_with_zero_displacement_returns_the_target_image(tmp_path):
     frame = Frame(0, 0.0, np.zeros((64, 64, 3), np.uint8))
     image = node.process(0, frame, target, rig, rig.rest.copy(), np.eye(3))["image"]
     node.close()
+    node.run.commit()
     assert np.abs(image.astype(int) - target.image.astype(int)).max() <= 1
     written = cv2.imread(str(tmp_path / "png" / "frame_00000.png"))
     assert np.abs(written.astype(int) - target.image.astype(int)).max() <= 1

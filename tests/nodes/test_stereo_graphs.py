@@ -43,6 +43,7 @@ def stereo_files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("stereo_files")
     source = SyntheticStereo("src", SyntheticStereo.Params(frames=20), run=RunContext(out_dir=folder))
     source.open()
+    source.run.commit()
     writers = [
         cv2.VideoWriter(str(folder / f"{side}.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 30.0, (640, 480))
         for side in ("left", "right")
@@ -156,6 +157,7 @@ def test_stereo_capture_resumes_in_3d_when_the_face_comes_back(tmp_path):
         "src", SyntheticStereo.Params(frames=30, absent=(12, 17)), run=RunContext(out_dir=tmp_path)
     )
     source.open()
+    source.run.commit()
     writers = [
         cv2.VideoWriter(str(tmp_path / f"{side}.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 30.0, (640, 480))
         for side in ("left", "right")

@@ -13,6 +13,7 @@ from nodes.synthetic_stereo import SyntheticStereo
 def _packets(tmp_path, **params):
     source = SyntheticStereo("src", SyntheticStereo.Params(**params), run=RunContext(out_dir=tmp_path))
     source.open()
+    source.run.commit()
     return source, [p for _, p in source.packets()]
 
 
