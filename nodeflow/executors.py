@@ -24,7 +24,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from nodeflow.cache import Cache
+from nodeflow.cache import Cache, file_token
 from nodeflow.errors import EXIT_INVALID, EXIT_RUNTIME, GraphInvalid, NodeflowError
 from nodeflow.graph import load_graph
 from nodeflow.runs import combined_exit_code, run_graph
@@ -52,10 +52,21 @@ class Task:
     stop_file: str | None = None
 
     def identity(self) -> dict[str, Any]:
-        """What makes a finished run of this task reusable."""
+        """What makes a finished run of this task reusable: also the size and mtime of input files.
+
+        A clip replaced by other content (same name) therefore runs again.
+        """
         return {"graph": str(Path(self.graph).resolve()),
                 "inputs": {k: str(v) for k, v in self.inputs.items()},
+                "files": {k: file_token(v)[1:] for k, v in self.inputs.items() if _is_file(v)},
                 "overrides": list(self.overrides), "mode": self.mode}
+
+
+def _is_file(value: Any) -> bool:
+    try:
+        return isinstance(value, str | Path) and Path(value).is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def is_done(task: Task) -> bool:

@@ -161,3 +161,24 @@ def test_ctrl_c_stops_a_dask_batch_and_records_every_clip(tmp_path):
     _assert_interrupted_clip(out / "5000")
     assert not (out / "6000" / "manifest.json").exists()
     assert not (out / ".stop").exists()
+
+
+def test_a_clip_replaced_by_other_content_runs_again(tmp_path):
+    import os
+
+    graph = tmp_path / "file.yaml"
+    graph.write_text(textwrap.dedent("""
+        inputs:
+          clip: {required: true}
+        nodes:
+          src: {type: Counter, params: {count: 3}}
+          out: {type: JsonSummary, params: {path: "summary.json"}, inputs: {x: src.value}}
+    """))
+    clip = tmp_path / "clip.txt"
+    clip.write_text("first take")
+    task = Task(str(graph), {"clip": str(clip)}, (), str(tmp_path / "out" / "clip"))
+    assert run_task(task)["status"] == "ok"
+    assert run_task(task)["status"] == "done"
+    clip.write_text("another take, longer")
+    os.utime(clip, ns=(clip.stat().st_atime_ns, clip.stat().st_mtime_ns + 10**9))
+    assert run_task(task)["status"] == "ok"
