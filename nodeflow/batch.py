@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import networkx as nx
@@ -35,21 +35,8 @@ from nodeflow.runtime import (
     slot_map,
 )
 from nodeflow.signals import Interrupted
+from nodeflow.streams import Stream, StreamLookup
 from nodeflow.validate import CompiledGraph
-
-
-@dataclass
-class Stream:
-    """The packets of one port over a clip: increasing timestamps and their values."""
-
-    timestamps: list[int] = field(default_factory=list)
-    values: list[Any] = field(default_factory=list)
-
-    def by_timestamp(self) -> dict[int, Any]:
-        return dict(zip(self.timestamps, self.values, strict=True))
-
-    def __len__(self) -> int:
-        return len(self.timestamps)
 
 
 @dataclass
@@ -87,6 +74,7 @@ class BatchRunner:
         self.cache = cache
         self.strict = strict
         self.stop = stop
+        self.spill_folder = self.run_context.out_dir
         self.instances: dict[str, Node] = instantiate(graph, self.run_context)
         self.units = self._units()
         self.keys: dict[str, str] = {}
@@ -193,7 +181,7 @@ class BatchRunner:
             shut_down(self.run_context, opened, None)
         finally:
             self.profiler.finish()
-        outputs = {name: streams.get(ref, Stream()) for name, ref in g.outputs.items()}
+        outputs = {name: streams[ref] if ref in streams else Stream() for name, ref in g.outputs.items()}
         return BatchResult(outputs, status, dict(self.keys))
 
     def _execute(self, unit: list[str], streams: dict[tuple[str, str], Stream],
@@ -207,7 +195,7 @@ class BatchRunner:
 
     def _run_source(self, node: Source) -> dict[tuple[str, str], Stream]:
         ports = node.output_ports
-        out = {(node.id, p): Stream() for p in ports}
+        out = {(node.id, p): Stream(self.spill_folder) for p in ports}
         ticks = out[(node.id, "")] = Stream()
         stats = self.profiler.node(node.id, node.type_name)
         check = SourceCheck(self.graph, node, self.strict)
@@ -222,12 +210,10 @@ class BatchRunner:
                 raise NodeFailed(node.id, node.type_name, check.last, exc) from exc
             stats.add(time.perf_counter_ns() - t0)
             ts, values = check.packet(item)
-            ticks.timestamps.append(ts)
-            ticks.values.append(None)
+            ticks.append(ts, None)
             for port, value in values.items():
                 if value is not None:
-                    out[(node.id, port)].timestamps.append(ts)
-                    out[(node.id, port)].values.append(value)
+                    out[(node.id, port)].append(ts, value)
         return out
 
     def _run_whole(self, node: Node, streams: dict[tuple[str, str], Stream],
@@ -235,11 +221,17 @@ class BatchRunner:
         cn = self.graph.nodes[node.id]
         slots = slot_map(self.graph)
         rule = InputRule(self.graph, node.id, slots)
-        lookups = [(slots[(e.src, e.src_port)], streams[(e.src, e.src_port)].by_timestamp())
+        lookups = [(slots[(e.src, e.src_port)], StreamLookup(streams[(e.src, e.src_port)]))
                    for e in cn.inputs.values()]
+        produced = {(node.id, port): Stream(self.spill_folder) for port in cn.cls.output_ports}
+        stats = self.profiler.node(node.id, node.type_name)
+        vectorised = cn.cls.overrides_batch()
+        check = OutputCheck(self.graph, node, self.strict,
+                            what="process_batch()" if vectorised else "process()")
         values: dict[int, Any] = {}
         timestamps: list[int] = []
         inputs: dict[str, list[Any]] = {port: [] for port in cn.cls.input_ports}
+        clock = time.perf_counter_ns
         for ts in all_ts:
             for slot, lookup in lookups:
                 values[slot] = lookup.get(ts)
@@ -247,49 +239,46 @@ class BatchRunner:
             rule.advance(values)
             if kwargs is None:
                 continue
-            timestamps.append(ts)
-            for port, value in kwargs.items():
-                inputs[port].append(value)
-        stats = self.profiler.node(node.id, node.type_name)
-        if cn.cls.overrides_batch():
-            check = OutputCheck(self.graph, node, self.strict, what="process_batch()")
-            t0 = time.perf_counter_ns()
+            if vectorised:
+                timestamps.append(ts)
+                for port, value in kwargs.items():
+                    inputs[port].append(value)
+                continue
+            t0 = clock()
             try:
-                result = node.process_batch(timestamps, inputs)
+                out = node.process(ts, **kwargs)
             except Exception as exc:
-                raise NodeFailed(node.id, node.type_name, None, exc) from exc
-            stats.add(time.perf_counter_ns() - t0, frames=len(timestamps))
-            stats.vectorised = True
-            for port, values_of_port in result.items():
-                if port not in cn.cls.output_ports:
-                    check.value(port, None, 0)
-                if len(values_of_port) != len(timestamps):
-                    raise check.fail(None, ValueError(
-                        f"process_batch() returned '{port}' with {len(values_of_port)} values "
-                        f"for {len(timestamps)} timestamps"))
-                for ts, value in zip(timestamps, values_of_port, strict=False):
-                    check.value(port, value, ts)
-        else:
-            check = OutputCheck(self.graph, node, self.strict)
-            result = {p: [None] * len(timestamps) for p in cn.cls.output_ports}
-            clock = time.perf_counter_ns
-            for i, ts in enumerate(timestamps):
-                t0 = clock()
-                try:
-                    out = node.process(ts, **{p: v[i] for p, v in inputs.items()})
-                except Exception as exc:
-                    raise NodeFailed(node.id, node.type_name, ts, exc) from exc
-                stats.add(clock() - t0)
-                for port, value in check.result(out, ts).items():
-                    result[port][i] = value
-        produced = {}
-        for port in cn.cls.output_ports:
-            stream = produced[(node.id, port)] = Stream()
-            for ts, value in zip(timestamps, result.get(port, ()), strict=False):
+                raise NodeFailed(node.id, node.type_name, ts, exc) from exc
+            stats.add(clock() - t0)
+            for port, value in check.result(out, ts).items():
                 if value is not None:
-                    stream.timestamps.append(ts)
-                    stream.values.append(value)
+                    produced[(node.id, port)].append(ts, value)
+        if vectorised:
+            self._vectorised(node, timestamps, inputs, check, produced)
         return produced
+
+    def _vectorised(self, node: Node, timestamps: list[int], inputs: dict[str, list[Any]],
+                    check: OutputCheck, produced: dict[tuple[str, str], Stream]) -> None:
+        """Run a node's own ``process_batch`` over the clip and store its outputs."""
+        stats = self.profiler.node(node.id, node.type_name)
+        t0 = time.perf_counter_ns()
+        try:
+            result = node.process_batch(timestamps, inputs)
+        except Exception as exc:
+            raise NodeFailed(node.id, node.type_name, None, exc) from exc
+        stats.add(time.perf_counter_ns() - t0, frames=len(timestamps))
+        stats.vectorised = True
+        for port, values_of_port in result.items():
+            if (node.id, port) not in produced:
+                check.value(port, None, 0)
+            if len(values_of_port) != len(timestamps):
+                raise check.fail(None, ValueError(
+                    f"process_batch() returned '{port}' with {len(values_of_port)} values "
+                    f"for {len(timestamps)} timestamps"))
+            for ts, value in zip(timestamps, values_of_port, strict=True):
+                check.value(port, value, ts)
+                if value is not None:
+                    produced[(node.id, port)].append(ts, value)
 
     def _run_loop(self, unit: list[str], streams: dict[tuple[str, str], Stream],
                   all_ts: list[int]) -> dict[tuple[str, str], Stream]:
@@ -299,9 +288,9 @@ class BatchRunner:
         members = set(unit)
         external = {(e.src, e.src_port) for nid in unit for e in g.nodes[nid].inputs.values()
                     if e.src not in members}
-        lookups = {ref: (slots[ref], streams[ref].by_timestamp()) for ref in external}
+        lookups = {ref: (slots[ref], StreamLookup(streams[ref])) for ref in external}
         own = [(nid, p) for nid in unit for p in g.nodes[nid].cls.output_ports]
-        produced = {ref: Stream() for ref in own}
+        produced = {ref: Stream(self.spill_folder) for ref in own}
         n_slots = len(slots)
         for ts in all_ts:
             values: list[Any] = [None] * n_slots
@@ -311,6 +300,5 @@ class BatchRunner:
             for ref in own:
                 value = values[slots[ref]]
                 if value is not None:
-                    produced[ref].timestamps.append(ts)
-                    produced[ref].values.append(value)
+                    produced[ref].append(ts, value)
         return produced

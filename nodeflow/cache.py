@@ -19,12 +19,14 @@ import inspect
 import json
 import os
 import pickle
+import shutil
 import sys
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 from nodeflow.node import Node
+from nodeflow.streams import SpilledValues
 
 
 def default_cache_dir() -> Path:
@@ -148,19 +150,23 @@ class Cache:
             return None
         try:
             with path.open("rb") as fh:
-                return pickle.load(fh)
+                return _StreamUnpickler(fh, path.parent).load()
         except Exception:
             path.unlink(missing_ok=True)
             return None
 
     def put(self, key: str, value: Any) -> bool:
-        """Store ``value``; return False (and warn) if it cannot be pickled or written."""
+        """Store ``value``; return False (and warn) if it cannot be pickled or written.
+
+        The file of a spilled stream (:class:`~nodeflow.streams.SpilledValues`)
+        is linked (or copied) beside the entry rather than loaded into it.
+        """
         path = self._path(key)
         tmp = path.with_suffix(f".tmp{os.getpid()}")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             with tmp.open("wb") as fh:
-                pickle.dump(value, fh, protocol=pickle.HIGHEST_PROTOCOL)
+                _StreamPickler(fh, path.parent, key).dump(value)
             os.replace(tmp, path)
             return True
         except Exception as exc:
@@ -168,3 +174,41 @@ class Cache:
             print(f"warning: could not cache a result ({exc}); it will be recomputed next time",
                   file=sys.stderr)
             return False
+
+
+class _StreamPickler(pickle.Pickler):
+    """Pickles spilled streams by reference to a data file beside the cache entry."""
+
+    def __init__(self, fh: Any, folder: Path, key: str):
+        super().__init__(fh, protocol=pickle.HIGHEST_PROTOCOL)
+        self.folder, self.key, self.count = folder, key, 0
+
+    def persistent_id(self, obj: Any) -> Any:
+        if not isinstance(obj, SpilledValues):
+            return None
+        name = None
+        if obj.spilled():
+            obj.flush()
+            name = f"{self.key}.{self.count}.bin"
+            self.count += 1
+            target = self.folder / name
+            target.unlink(missing_ok=True)
+            try:
+                os.link(obj.path, target)
+            except OSError:
+                shutil.copyfile(obj.path, target)
+        return ("spilled", name, obj.items())
+
+
+class _StreamUnpickler(pickle.Unpickler):
+    def __init__(self, fh: Any, folder: Path):
+        super().__init__(fh)
+        self.folder = folder
+
+    def persistent_load(self, pid: Any) -> Any:
+        kind, name, items = pid
+        if kind != "spilled":
+            raise pickle.UnpicklingError(f"unknown reference {kind!r}")
+        if name is not None and not (self.folder / name).is_file():
+            raise pickle.UnpicklingError(f"cache data file {name} is missing")
+        return SpilledValues.attach(self.folder / name if name else None, items)
