@@ -263,7 +263,8 @@ def _print_results(results: list[dict]) -> None:
     for r in results:
         label = " / ".join(str(r[k]) for k in ("variant", "clip") if r.get(k) is not None)
         error = f"\n           {r['error']}" if r.get("error") else ""
-        print(f"{r['status']:>9}  {label}  -> {r['out_dir']}{error}")
+        retries = f" (after {r['retries']} worker deaths)" if r.get("retries") else ""
+        print(f"{r['status']:>9}  {label}  -> {r['out_dir']}{retries}{error}")
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:

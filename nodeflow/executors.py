@@ -31,6 +31,7 @@ from nodeflow.runs import combined_exit_code, run_graph
 from nodeflow.signals import Interrupted, finalising, handling_signals, stop_requested
 
 TASK_FILE = "task.json"
+ATTEMPTS_FILE = ".attempts"
 TRIM_BYTES = 128 * 2**20
 
 
@@ -81,7 +82,12 @@ def is_done(task: Task) -> bool:
 
 
 def run_task(task: Task, force: bool = False) -> dict[str, Any]:
-    """Run one task; returns ``{labels, out_dir, status, exit_code, error, seconds, frames, host}``."""
+    """Run one task; returns ``{labels, out_dir, status, exit_code, error, seconds, frames, host, retries}``.
+
+    ``retries`` counts earlier starts of this task that never finished — a
+    Dask worker that died running it (the scheduler then runs it again
+    elsewhere) — kept in ``.attempts`` in its folder until it ends.
+    """
     t0 = time.perf_counter()
     result: dict[str, Any] = {**task.labels, "out_dir": task.out_dir, "host": socket.gethostname()}
     if not force and is_done(task):
@@ -92,6 +98,7 @@ def run_task(task: Task, force: bool = False) -> dict[str, Any]:
     folder = Path(task.out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / TASK_FILE).unlink(missing_ok=True)
+    result["retries"] = _count_attempt(folder) - 1
     try:
         graph = load_graph(task.graph, task.inputs, list(task.overrides), folder)
         cache = Cache(task.cache_dir) if task.mode == "batch" and task.cache_dir else None
@@ -110,8 +117,20 @@ def run_task(task: Task, force: bool = False) -> dict[str, Any]:
         result.update(status="failed", exit_code=EXIT_RUNTIME, error=f"{type(exc).__name__}: {exc}")
     if result["status"] == "ok":
         (folder / TASK_FILE).write_text(json.dumps(task.identity(), indent=1))
+    (folder / ATTEMPTS_FILE).unlink(missing_ok=True)
     result["seconds"] = round(time.perf_counter() - t0, 3)
     return result
+
+
+def _count_attempt(folder: Path) -> int:
+    """This start of a task in ``folder``: 1, or more when a worker died running it before."""
+    path = folder / ATTEMPTS_FILE
+    try:
+        attempt = int(path.read_text()) + 1
+    except (OSError, ValueError):
+        attempt = 1
+    path.write_text(str(attempt))
+    return attempt
 
 
 class LocalExecutor:

@@ -182,3 +182,61 @@ def test_a_clip_replaced_by_other_content_runs_again(tmp_path):
     clip.write_text("another take, longer")
     os.utime(clip, ns=(clip.stat().st_atime_ns, clip.stat().st_mtime_ns + 10**9))
     assert run_task(task)["status"] == "ok"
+
+
+KILLER = '''
+import os
+from pathlib import Path
+
+from nodeflow.node import Node
+from nodeflow.ports import Array, Input, Output
+
+
+class DieOnce(Node):
+    """Kills its worker process the first time it runs (a marker file remembers)."""
+
+    x = Input(Array((...,), "float64"))
+    y = Output(Array((...,), "float64"))
+
+    def process(self, timestamp, x):
+        marker = Path(os.environ["DIE_ONCE_MARKER"])
+        if timestamp == 2 and not marker.exists():
+            marker.write_text("died")
+            os._exit(1)
+        return {"y": x}
+'''
+
+
+def test_a_worker_death_is_retried_and_recorded(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    site = tmp_path / "site"
+    info = site / "dieonce-0.dist-info"
+    info.mkdir(parents=True)
+    (site / "dieonce.py").write_text(KILLER)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: dieonce\nVersion: 0\n")
+    (info / "entry_points.txt").write_text("[nodeflow.nodes]\ndieonce = dieonce\n")
+    graph = tmp_path / "g.yaml"
+    graph.write_text(textwrap.dedent("""
+        inputs:
+          count: {required: true}
+        nodes:
+          src: {type: Counter, params: {count: "${count}"}}
+          die: {type: DieOnce, inputs: {x: src.value}}
+          out: {type: JsonSummary, inputs: {x: die.y}}
+    """))
+    out = tmp_path / "out"
+    env = os.environ | {"PYTHONPATH": f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+                        "DIE_ONCE_MARKER": str(tmp_path / "died")}
+    proc = subprocess.run([sys.executable, "-m", "nodeflow.cli", "batch", str(graph), "5", "-o", str(out),
+                           "--executor", "dask", "--workers", "1", "--no-progress"],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert (tmp_path / "died").exists()
+    run = json.loads((out / "batch.json").read_text())["runs"][0]
+    assert run["status"] == "ok" and run["retries"] == 1
+    assert "after 1 worker deaths" in proc.stdout
+    assert json.loads((out / "5" / "summary.json").read_text())["frames"] == 5
+    assert not (out / "5" / ".attempts").exists()
