@@ -47,7 +47,7 @@ from nodes.io.overlay import draw_mesh
 from nodes.io.run_folder import CAPTURE3D_DIR, CAPTURE_CSV, CAPTURE_NPZ, OVERLAY_MP4, SOURCE_MP4
 from nodes.io.run_folder import CaptureKeys as K
 from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
-from nodes.io.video import FrameWriter
+from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
 from nodes.markup import load_markup
 from nodes.retarget.mesh_io import write_ply
 from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, VERTICES3D, Frame, Mesh
@@ -68,6 +68,7 @@ class CaptureWriter(Node):
         csv: str | None = Field(CAPTURE_CSV, description="per-frame CSV (null: none)")
         video: str | None = Field(OVERLAY_MP4, description="overlay video (null: none)")
         source_video: str | None = Field(SOURCE_MP4, description="the input frames as a video (null: none)")
+        codec: Codec = Field("h264", description=CODEC_DESCRIPTION)
         mesh3d: str | None = Field(CAPTURE3D_DIR, description="folder of per-frame 3D PLYs (null: none)")
         markup: str = Field("capture44", description="markup of the feature points (CSV columns)")
 
@@ -86,8 +87,8 @@ class CaptureWriter(Node):
         folder = spill_folder(self.run.out_dir)
         self._vertices = SpillArray(folder, np.float32)
         self._optional = {name: OptionalRows(folder) for name in OPTIONAL}
-        self._source = FrameWriter(self.run, self.params.source_video)
-        self._overlay = FrameWriter(self.run, self.params.video)
+        self._source = FrameWriter(self.run, self.params.source_video, codec=self.params.codec)
+        self._overlay = FrameWriter(self.run, self.params.video, codec=self.params.codec)
         self._log = FrameLog()
         self._reasons: list[str] = []
         self._mesh: Mesh | None = None

@@ -30,7 +30,7 @@ from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
 from nodes.io.run_folder import CARTOON_MP4
-from nodes.io.video import FrameWriter
+from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
 from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET2D
 from nodes.retarget.rig import Rig
 from nodes.retarget.targets import Target2D
@@ -46,6 +46,7 @@ class Render2D(Node):
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
         video: str | None = Field(CARTOON_MP4, description="MP4 in the run folder (null: none)")
+        codec: Codec = Field("h264", description=CODEC_DESCRIPTION)
         frames_dir: str | None = Field(None, description="folder for PNG frames (null: none)")
         head_motion: bool = Field(True, description="apply the head's similarity to the picture")
 
@@ -57,7 +58,7 @@ class Render2D(Node):
     image = Output(IMAGE, description="the rendered frame (H,W,3) BGR")
 
     def open(self) -> None:
-        self._writer = FrameWriter(self.run, self.params.video, self.params.frames_dir)
+        self._writer = FrameWriter(self.run, self.params.video, self.params.frames_dir, self.params.codec)
         self._warp: PiecewiseAffineWarp | None = None
         self.rendered = 0
 

@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.io.video import FrameWriter
+from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
 from nodes.pyvista_backend import add_face, polydata, pyvista
 from nodes.retarget.port_types import TARGET3D
 from nodes.retarget.targets import Target3D
@@ -41,6 +41,7 @@ class Render3D(Node):
         azimuth: float = Field(20.0, description="camera turn from the front, degrees")
         elevation: float = Field(8.0, description="camera tilt, degrees")
         video: str | None = Field(None, description="MP4 in the run folder (null: none)")
+        codec: Codec = Field("h264", description=CODEC_DESCRIPTION)
 
     frame = Input(FRAME, description="the source frames (timing)")
     target = Input(TARGET3D, description="the 3D target (hold it with @latest)")
@@ -48,7 +49,7 @@ class Render3D(Node):
     image = Output(IMAGE, description="the rendered frame (H,W,3) BGR")
 
     def open(self) -> None:
-        self._writer = FrameWriter(self.run, self.params.video)
+        self._writer = FrameWriter(self.run, self.params.video, codec=self.params.codec)
         self._plotter = None
 
     def _scene(self, target: Target3D) -> None:

@@ -22,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from nodeflow.node import Node
 from nodeflow.ports import Input
 from nodes.io.overlay import draw_mesh
-from nodes.io.video import FrameWriter
+from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
 from nodes.types import FRAME, IMAGE, MESH, VERTICES, Frame, Mesh
 
 
@@ -43,6 +43,7 @@ class SideBySide(Node):
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
         video: str | None = Field("side_by_side.mp4", description="MP4 in the run folder (null: none)")
+        codec: Codec = Field("h264", description=CODEC_DESCRIPTION)
         sheet: str | None = Field("contact_sheet.png", description="contact sheet PNG (null: none)")
         sheet_frames: list[int] = Field([0, 25, 50, 75, 100], description="frame indices on the sheet")
 
@@ -53,7 +54,7 @@ class SideBySide(Node):
     render3d = Input(IMAGE, optional=True, description="Render3D's image")
 
     def open(self) -> None:
-        self._writer = FrameWriter(self.run, self.params.video)
+        self._writer = FrameWriter(self.run, self.params.video, codec=self.params.codec)
         self._rows: list[np.ndarray] = []
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,

@@ -13,11 +13,10 @@ import argparse
 import os
 from pathlib import Path
 
-import cv2
-
 from nodeflow.errors import EXIT_OK, UserError
 from nodeflow.outdir import PARTIAL_PREFIX
-from nodes.io.video import check_video
+from nodes.errors import InputError
+from nodes.io.video import CODEC_DESCRIPTION, VideoFile
 from nodes.pyvista_backend import has_display, pyvista
 from viewer.run_data import load_run
 
@@ -32,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     view.add_argument("run_dir", type=Path, help="a folder written by a capture or retarget graph")
     view.add_argument("--frame", type=int, default=0, help="frame to show first / to screenshot")
     view.add_argument("--screenshot", type=Path, help="render --frame offscreen to this PNG and exit")
-    view.add_argument("--movie", type=Path, help="render every frame offscreen to this MP4 and exit")
+    view.add_argument("--movie", type=Path, help="render every frame offscreen to this video and exit")
+    view.add_argument("--codec", choices=("h264", "vp9", "mp4v"), default="h264", help=CODEC_DESCRIPTION)
     view.add_argument(
         "--scalars", choices=SCALARS, help="colour the capture mesh by this per-vertex quantity"
     )
@@ -81,7 +81,7 @@ def _view(args: argparse.Namespace) -> int:
             scene.screenshot(str(args.screenshot))
             print(f"wrote {args.screenshot}")
         if args.movie is not None:
-            _movie(scene, args.movie, args.fps or run.fps)
+            _movie(scene, args.movie, args.fps or run.fps, args.codec)
             print(f"wrote {args.movie}")
         if not headless:
             from viewer.app import run_interactive
@@ -94,32 +94,32 @@ def _view(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _movie(scene, path: Path, fps: float) -> None:
-    """Render every frame into the MP4 ``path``: written beside it, checked, then renamed into place."""
+def _movie(scene, path: Path, fps: float, codec: str = "h264") -> None:
+    """Render every frame into the video ``path``: written beside it, checked, then renamed into place."""
     from tqdm import tqdm
 
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.parent / f"{PARTIAL_PREFIX}{path.name}"
-    writer = None
+    video = None
     try:
         for t in tqdm(range(scene.run.frames), desc="movie", unit="frame", leave=False):
             scene.show(t)
             image = scene.image()
-            if writer is None:
+            if video is None:
                 h, w = image.shape[:2]
-                writer = cv2.VideoWriter(str(partial), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
-                if not writer.isOpened():
-                    raise UserError(f"cannot open {path} for writing an MP4")
-            writer.write(image)
-        if writer is not None:
-            writer.release()
-            writer = None
+                try:
+                    video = VideoFile(partial, fps, (w, h), codec, str(path))
+                except InputError as exc:
+                    raise UserError(str(exc)) from exc
+            video.write(image)
+        if video is not None:
+            finished, video = video, None
             try:
-                check_video(partial, scene.run.frames, str(path))
+                finished.close()
             except OSError as exc:
                 raise UserError(str(exc)) from exc
             os.replace(partial, path)
     finally:
-        if writer is not None:
-            writer.release()
+        if video is not None:
+            video.close(check=False)
         partial.unlink(missing_ok=True)

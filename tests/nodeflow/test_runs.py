@@ -150,16 +150,16 @@ from nodes.io.video import FrameWriter
 run = RunContext(Path({str(tmp_path / 'out')!r}))
 writer = FrameWriter(run, "clip.mp4")
 rng = np.random.default_rng(0)
-for i in range(60):
-    writer.write(rng.integers(0, 255, (240, 320, 3), dtype=np.uint8), i, 25.0)
 try:
+    for i in range(60):
+        writer.write(rng.integers(0, 255, (240, 320, 3), dtype=np.uint8), i, 25.0)
     writer.close()
 except OSError as exc:
     print("error:", exc)
 """)
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
                           preexec_fn=_limited(200 * 1024))
-    assert "error: clip.mp4: the video cannot be read back after 60 were written" in proc.stdout, \
+    assert "error: clip.mp4: writing frame" in proc.stdout and "File too large" in proc.stdout, \
         proc.stdout + proc.stderr
 
 

@@ -46,6 +46,20 @@ def test_demo_runs_and_writes_capture_outputs(tmp_path):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["vertex_error_px"]["median"] < 0.5
     assert any("vertex error median" in line for line in outcome.report)
+    videos = sorted(tmp_path.glob("*.mp4"))
+    assert {v.name for v in videos} == {"overlay.mp4", "source.mp4", "cartoon.mp4", "side_by_side.mp4"}
+    for video in videos:
+        assert _video_codec(video) == ("h264", "yuv420p", 20), video.name
+
+
+def _video_codec(path):
+    """(codec, pixel format, decoded frames) of a video file, decoded with PyAV."""
+    import av
+
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        frames = sum(1 for _ in container.decode(stream))
+        return stream.codec_context.name, stream.codec_context.pix_fmt, frames
 
 
 def test_shipped_graphs_conform_to_the_generated_schema():
