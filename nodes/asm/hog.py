@@ -9,18 +9,30 @@ histogram is L2-normalised, clipped at 0.2 and renormalised (as in SIFT).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import cv2
 import numpy as np
+
+
+@lru_cache(maxsize=32)
+def _layout(n: int, cell: int, cells: int, bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sampling offsets u, v (S+2, S+2) of one grid (S = cell·cells) and each pixel's first bin slot."""
+    side = cell * cells
+    t = np.arange(side + 2, dtype=np.float32) - np.float32((side + 1) / 2)
+    u, v = np.meshgrid(t, t)
+    row = np.arange(side) // cell
+    cell_index = (np.arange(n)[:, None, None] * cells + row[None, :, None]) * cells + row[None, None, :]
+    return u, v, (cell_index * bins).astype(np.intp)
 
 
 def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int, cells: int = 3,
                  bins: int = 8) -> np.ndarray:
     """(N, cells·cells·bins) float32 descriptors of ``points`` (N, 2) in ``image`` (H, W) float32."""
     side = cell * cells
-    t = np.arange(side + 2, dtype=np.float32) - np.float32((side + 1) / 2)
-    u, v = np.meshgrid(t, t)
-    c, s = np.float32(np.cos(angle)), np.float32(np.sin(angle))
     n = len(points)
+    u, v, base = _layout(n, cell, cells, bins)
+    c, s = np.float32(np.cos(angle)), np.float32(np.sin(angle))
     px = points[:, 0].astype(np.float32)[:, None, None] + (c * u - s * v)
     py = points[:, 1].astype(np.float32)[:, None, None] + (s * u + c * v)
     g = cv2.remap(image, px.reshape(n, -1), py.reshape(n, -1), cv2.INTER_LINEAR,
@@ -28,14 +40,12 @@ def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int,
     gu = g[:, 1:-1, 2:] - g[:, 1:-1, :-2]
     gv = g[:, 2:, 1:-1] - g[:, :-2, 1:-1]
     mag, theta = cv2.cartToPolar(gu.reshape(n, -1), gv.reshape(n, -1))
-    mag = mag.reshape(gu.shape)
     pos = theta.reshape(gu.shape) * np.float32(bins / (2 * np.pi))
-    low = np.floor(pos).astype(np.intp) % bins
-    frac = (pos - np.floor(pos)).astype(np.float32)
-    row = np.arange(side) // cell
-    cell_index = (np.arange(n)[:, None, None] * cells + row[None, :, None]) * cells + row[None, None, :]
-    first = cell_index * bins + low
-    slots = np.concatenate([first.ravel(), (cell_index * bins + (low + 1) % bins).ravel()])
+    floor = np.floor(pos)
+    frac = (pos - floor).astype(np.float32)
+    low = floor.astype(np.intp) % bins
+    mag = mag.reshape(gu.shape)
+    slots = np.concatenate([(base + low).ravel(), (base + (low + 1) % bins).ravel()])
     weights = np.concatenate([(mag * (1 - frac)).ravel(), (mag * frac).ravel()])
     hist = np.bincount(slots, weights, minlength=n * cells * cells * bins).astype(np.float32).reshape(n, -1)
     hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6

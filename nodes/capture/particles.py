@@ -68,10 +68,18 @@ def ncc_maps(gray: np.ndarray, templates: np.ndarray, centres: np.ndarray,
     """
     size = templates.shape[1]
     side = 2 * radius + size
-    origin = np.rint(centres).astype(np.float64) - radius
+    rounded = np.rint(centres)
+    origin = rounded.astype(np.float64) - radius
+    corner = rounded.astype(np.intp) - side // 2
+    h, w = gray.shape
+    inside = (corner >= 0).all(axis=1) & (corner[:, 0] + side <= w) & (corner[:, 1] + side <= h)
     maps = np.empty((len(centres), 2 * radius + 1, 2 * radius + 1), np.float32)
-    for i, (c, tpl) in enumerate(zip(np.rint(centres), templates, strict=True)):
-        region = cv2.getRectSubPix(gray, (side, side), (float(c[0]), float(c[1])))
+    for i, tpl in enumerate(templates):
+        if inside[i]:
+            x, y = corner[i]
+            region = gray[y:y + side, x:x + side]
+        else:
+            region = cv2.getRectSubPix(gray, (side, side), (float(rounded[i, 0]), float(rounded[i, 1])))
         maps[i] = cv2.matchTemplate(region, tpl, cv2.TM_CCOEFF_NORMED)
     return np.nan_to_num(maps, nan=0.0), origin
 

@@ -35,14 +35,21 @@ class FrameStack:
         Intensity (gray levels) and its Scharr derivatives (gray levels/px).
     origin : ndarray, (2,) float64
         Image position (x, y) of ``data[0, 0]``, px.
+    gray : ndarray, (h, w, 1) float32
+        The intensity alone (for costs without derivatives).
     """
 
     data: np.ndarray
     origin: np.ndarray
+    gray: np.ndarray
 
     def sample(self, xy: np.ndarray) -> np.ndarray:
         """(N, 3) bilinear samples at (N, 2) image positions (clamped to the region)."""
         return sample_bilinear(self.data, xy - self.origin)
+
+    def sample_intensity(self, xy: np.ndarray) -> np.ndarray:
+        """(N, 1) bilinear samples of the intensity alone at (N, 2) image positions."""
+        return sample_bilinear(self.gray, xy - self.origin)
 
 
 def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> FrameStack:
@@ -55,13 +62,14 @@ def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> F
     h, w = frame.shape
     if box is None:
         gx, gy = frame.gradients
-        return FrameStack(cv2.merge([frame.gray, gx, gy]), np.zeros(2))
+        return FrameStack(cv2.merge([frame.gray, gx, gy]), np.zeros(2), frame.gray[:, :, None])
     x0, y0 = max(box[0] - 1, 0), max(box[1] - 1, 0)
     x1, y1 = min(box[2] + 2, w), min(box[3] + 2, h)
     gray = frame.gray[y0:y1, x0:x1]
     gx = cv2.Scharr(gray, cv2.CV_32F, 1, 0, scale=1.0 / 32.0)
     gy = cv2.Scharr(gray, cv2.CV_32F, 0, 1, scale=1.0 / 32.0)
-    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64))
+    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64),
+                      np.ascontiguousarray(gray)[:, :, None])
 
 
 @dataclass
@@ -242,7 +250,7 @@ def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, term: Dat
     """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
     cost = 0.0
     for ref in refs:
-        s = stack.sample(ref.table.warp(x))[:, :1].astype(np.float64)
+        s = stack.sample_intensity(ref.table.warp(x)).astype(np.float64)
         cost += term.cost(ref, _photometric_residual(ref, s, photometric, prior)[0])
     return cost
 
@@ -250,7 +258,7 @@ def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, term: Dat
 def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, photometric: bool,
                    prior: np.ndarray | None = None) -> float:
     """Robust standard deviation (:func:`robust_scale`) of the per-pixel residual at (V, 2) positions."""
-    r = np.concatenate([_photometric_residual(ref, stack.sample(ref.table.warp(x))[:, :1]
+    r = np.concatenate([_photometric_residual(ref, stack.sample_intensity(ref.table.warp(x))
                                               .astype(np.float64), photometric, prior)[0] for ref in refs])
     return robust_scale(r)
 
