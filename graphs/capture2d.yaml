@@ -29,5 +29,9 @@ nodes:
     inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
              confidence: capture.confidence, visibility: capture.visibility, anchor: capture.landmark_fit,
              reason: capture.lost_reason}
+  landmarks:
+    type: Landmarks68Writer
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+             landmarks: init.landmarks@latest, confidence: capture.confidence}
 outputs:
   vertices: capture.vertices

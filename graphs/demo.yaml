@@ -28,6 +28,10 @@ nodes:
     inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
              vertex_error: metrics.vertex_error, confidence: capture.confidence,
              visibility: capture.visibility, anchor: capture.landmark_fit, reason: capture.lost_reason}
+  landmarks:
+    type: Landmarks68Writer
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+             landmarks: src.first_landmarks@latest, confidence: capture.confidence}
   cartoon:
     type: CartoonTarget
     inputs: {frame: src.frame}

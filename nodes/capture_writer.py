@@ -98,7 +98,9 @@ class CaptureWriter(Node):
             n = load_markup(self.params.markup).size
             self._csv_file = self.run.output_path(self.params.csv).open("w", newline="")
             self._csv = csv.writer(self._csv_file)
-            self._csv.writerow(["frame", "time_s", "valid", *(f"{a}{i}" for i in range(n) for a in "xy")])
+            self._csv_width = 2 * n
+            self._csv.writerow(["frame", "time_s", "valid", "confidence",
+                                *(f"{a}_{i}" for i in range(n) for a in "xy")])
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
                 vertices: np.ndarray | None = None, vertex_error: np.ndarray | None = None,
@@ -131,8 +133,9 @@ class CaptureWriter(Node):
         self._log.append(frame, valid, timestamp)
         features = vertices[self._mesh.feature_index] if valid else None
         if self._csv is not None:
-            cells = [] if features is None else [f"{v:.3f}" for v in features.ravel()]
-            self._csv.writerow([frame.index, f"{frame.time_s:.6f}", int(valid), *cells])
+            cells = ["nan"] * self._csv_width if features is None else [f"{v:.3f}" for v in features.ravel()]
+            score = float(np.mean(confidence)) if valid and confidence is not None else float(valid)
+            self._csv.writerow([frame.index, f"{frame.time_s:.6f}", int(valid), f"{score:.3f}", *cells])
             self._csv_file.flush()
         if self.params.video:
             if valid:

@@ -9,6 +9,7 @@ from nodes.delaunay import Delaunay
 from nodes.feature_vertices import FeatureVertices
 from nodes.head_target import HeadTarget
 from nodes.landmark_anchor import LandmarkAnchor
+from nodes.landmarks68_writer import Landmarks68Writer
 from nodes.landmarks_file import LandmarksFile
 from nodes.laplacian_init import LaplacianInit
 from nodes.lk_tracker import LKTracker
@@ -39,4 +40,5 @@ __nodeflow_nodes__ = [
     LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics, ReferenceMetrics, CaptureWriter,
     CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
     Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
+    Landmarks68Writer,
 ]

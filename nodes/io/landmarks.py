@@ -1,4 +1,4 @@
-"""Reading and writing landmark files: iBUG ``.pts``, JSON and CSV."""
+"""Reading landmark files (iBUG ``.pts``, JSON, CSV) and writing ``.pts``."""
 
 from __future__ import annotations
 
@@ -26,6 +26,13 @@ def read_pts(path: Path) -> np.ndarray:
             if n != len(values):
                 raise InputError(f"{path}: header says {n} points but the file has {len(values)}")
     return values
+
+
+def write_pts(path: Path, points: np.ndarray) -> None:
+    """Write (N, 2) points as an iBUG ``.pts`` file (version 1; NaN points written as ``nan``)."""
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    rows = "\n".join(f"{x:.3f} {y:.3f}" for x, y in points)
+    Path(path).write_text(f"version: 1\nn_points: {len(points)}\n{{\n{rows}\n}}\n")
 
 
 def read_json(path: Path) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 CAPTURE_NPZ = "capture.npz"
 CAPTURE_CSV = "capture.csv"
+LANDMARKS68_CSV = "landmarks68.csv"
 OVERLAY_MP4 = "overlay.mp4"
 SOURCE_MP4 = "source.mp4"
 METRICS_JSON = "metrics.json"

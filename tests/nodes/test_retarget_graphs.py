@@ -105,6 +105,11 @@ def test_a_lost_face_leaves_the_targets_at_rest_and_marks_the_frames_invalid(tmp
     target3d = np.load(tmp_path / "target3d.npz")
     np.testing.assert_array_equal(target3d["valid"], valid)
     assert any("frames without a face show the rest pose" in line for line in outcome.report)
+    rows = np.loadtxt(tmp_path / "capture.csv", delimiter=",", skiprows=1)
+    assert rows.shape == (30, 4 + 88)
+    np.testing.assert_array_equal(rows[:, 2].astype(bool), valid)
+    assert np.isnan(rows[~valid, 4:]).all() and (rows[~valid, 3] == 0).all()
+    assert np.isfinite(rows[valid, 4:]).all() and (rows[valid, 3] > 0).all()
 
 
 def test_a_missing_target_file_is_a_clear_error_before_any_frame(tmp_path, capsys):

@@ -35,3 +35,13 @@ def test_errors_name_the_file(tmp_path):
     with pytest.raises(InputError, match="unknown landmarks format"):
         (tmp_path / "x.txt").write_text("1 2")
         read_landmarks(tmp_path / "x.txt")
+
+
+def test_pts_files_are_written_and_read_back(tmp_path):
+    from nodes.io.landmarks import read_pts, write_pts
+
+    points = np.array([[1.5, 2.25], [300.125, 40.0], [np.nan, np.nan]])
+    write_pts(tmp_path / "a.pts", points)
+    text = (tmp_path / "a.pts").read_text()
+    assert text.startswith("version: 1\nn_points: 3\n{\n") and text.endswith("}\n")
+    np.testing.assert_allclose(read_pts(tmp_path / "a.pts"), points, atol=1e-3)
