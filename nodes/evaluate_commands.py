@@ -27,8 +27,10 @@ from nodes.evaluation.reference import (
     per_frame_json,
     percent,
     score_capture,
+    score_landmarks68,
 )
-from nodes.io.run_folder import CAPTURE_NPZ, MANIFEST_JSON
+from nodes.io.landmarks import read_openface_csv
+from nodes.io.run_folder import CAPTURE_NPZ, LANDMARKS68_CSV, MANIFEST_JSON
 from nodes.io.run_folder import CaptureKeys as K
 from nodes.markup import load_markup
 from nodes.shared_data import shared_data_dir
@@ -111,12 +113,20 @@ def _evaluate(args: argparse.Namespace) -> int:
     (run_dir / "reference_score.json").write_text(jsonfile.dumps(report, indent=1))
     if not args.no_plot:
         plot_score(score, f"{run_dir.name} against {reference.name}", run_dir / "reference_nme.png")
-
-
     print(f"{run_dir}: {summary['valid_frames']} of {summary['frames']} frames valid "
           f"({summary['missed_face_frames']} with a face marked invalid)")
     print(f"  NME against the trackers' mean: mean {percent(summary['nme_mean'])}, median "
           f"{percent(summary['nme_median'])}, p95 {percent(summary['nme_p95'])}, worst valid frame "
           f"{percent(summary['nme_max'])}")
     print(f"  the trackers against each other: mean {percent(summary['trackers_nme_mean'])}")
+    landmarks = run_dir / LANDMARKS68_CSV
+    if landmarks.is_file():
+        success, points = read_openface_csv(landmarks)
+        s68 = score_landmarks68(points, success, load_reference(reference)).summary()
+        report["landmarks68"] = s68
+        (run_dir / "reference_score.json").write_text(jsonfile.dumps(report, indent=1))
+        carried = float(np.isfinite(points[success]).all(axis=-1).mean()) if success.any() else 0.0
+        print(f"  {LANDMARKS68_CSV}, all 68 points: mean {percent(s68['nme_mean'])}, median "
+              f"{percent(s68['nme_median'])}, p95 {percent(s68['nme_p95'])} ({100 * carried:.1f} % carried); "
+              f"the trackers against each other {percent(s68['trackers_nme_mean'])}")
     return EXIT_OK

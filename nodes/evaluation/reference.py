@@ -148,3 +148,25 @@ def per_frame_json(values: np.ndarray) -> list:
 def percent(value: float | None) -> str:
     """A summary NME as text: ``3.49 %``, or ``n/a`` when undefined."""
     return "n/a" if value is None else f"{100 * value:.2f} %"
+
+
+def score_landmarks68(points: np.ndarray, valid: np.ndarray, reference: Reference) -> ReferenceScore:
+    """Score (T, 68, 2) landmarks (NaN where not carried) against the reference, all 68 points.
+
+    A frame's NME is the mean over the landmarks it has (NaN: none), by the
+    outer-eye-corner distance of the trackers' mean.
+    """
+    points = np.asarray(points, np.float64)
+    if points.shape[1:] != (68, 2) or len(points) != reference.frames:
+        raise ReferenceFileError(f"the landmarks are {points.shape}, the reference has {reference.frames} "
+                                 "frames of 68 points")
+    mean = reference.mean()
+    iod = np.linalg.norm(mean[:, 36] - mean[:, 45], axis=1)
+    a, b = reference.landmarks
+    with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        capture = np.nanmean(np.linalg.norm(points - mean, axis=2), axis=1) / iod
+        trackers = np.linalg.norm(a - b, axis=2).mean(axis=1) / np.linalg.norm(a[:, 36] - a[:, 45], axis=1)
+    valid = np.asarray(valid, bool)
+    capture[~valid] = np.nan
+    return ReferenceScore(capture, trackers, valid, np.isfinite(mean).all(axis=(1, 2)))

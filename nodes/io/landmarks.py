@@ -89,3 +89,18 @@ def read_landmarks(path: str | Path) -> np.ndarray:
     if not np.isfinite(values).all():
         raise InputError(f"{path}: landmarks contain NaN or infinite values")
     return values
+
+
+def read_openface_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """An OpenFace-layout CSV (``frame, timestamp, confidence, success, x_0…x_67, y_0…y_67``).
+
+    Returns ``success`` (T,) bool and the landmarks (T, 68, 2) float64 (NaN where missing).
+    """
+    try:
+        table = np.genfromtxt(path, delimiter=",", names=True)
+        xs = np.stack([table[f"x_{i}"] for i in range(68)], axis=-1)
+        ys = np.stack([table[f"y_{i}"] for i in range(68)], axis=-1)
+        success = np.atleast_1d(table["success"]) > 0
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not an OpenFace-layout landmarks CSV ({exc})") from exc
+    return success, np.atleast_2d(np.stack([xs, ys], axis=-1).reshape(len(success), 68, 2))
