@@ -35,3 +35,8 @@ nodes:
              landmarks: init.landmarks@latest, confidence: capture.confidence}
 outputs:
   vertices: capture.vertices
+  mesh: capture.mesh
+  valid: capture.valid
+  feature_points: capture.feature_points
+  visibility: capture.visibility
+  landmark_fit: capture.landmark_fit

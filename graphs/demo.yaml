@@ -71,3 +71,6 @@ nodes:
              cartoon: render2d.image, render3d: render3d.image}
 outputs:
   vertices: capture.vertices
+  mesh: capture.mesh
+  valid: capture.valid
+  truth: src.truth

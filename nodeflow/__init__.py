@@ -6,6 +6,7 @@ register their node types through the ``nodeflow.nodes`` entry point group.
 
 __version__ = "0.1.0"
 
+from nodeflow.api import RunResult, run
 from nodeflow.errors import GraphInvalid, NodeFailed, NodeflowError, Problem, UserError
 from nodeflow.graph import load_graph
 from nodeflow.node import Node, NoParams, RunContext, Source
@@ -28,6 +29,7 @@ __all__ = [
     "Problem",
     "Registry",
     "RunContext",
+    "RunResult",
     "Source",
     "Static",
     "UserError",
@@ -35,4 +37,5 @@ __all__ = [
     "__version__",
     "load_graph",
     "register",
+    "run",
 ]

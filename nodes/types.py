@@ -6,7 +6,7 @@ Types that belong to one library are declared there: targets and rigs in
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -87,6 +87,20 @@ class Frame:
     def __repr__(self) -> str:
         h, w = self.shape
         return f"Frame(index={self.index}, time_s={self.time_s:.3f}, {w}x{h})"
+
+
+def frames(images: Iterable[np.ndarray], fps: float = 30.0) -> Iterator[Frame]:
+    """Frames from images: a (T, H, W, 3) BGR uint8 array, a (T, H, W) gray one, or any iterable of them.
+
+    For :func:`nodeflow.run`'s ``sources``: ``sources={"src": frames(video)}``;
+    frame ``i`` is at ``i / fps`` seconds.
+    """
+    for index, image in enumerate(images):
+        image = np.asarray(image)
+        if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3):
+            raise ValueError(f"frame {index}: expected an (H, W, 3) BGR or (H, W) gray uint8 image, got "
+                             f"{image.dtype} {image.shape}")
+        yield Frame(index, index / fps, np.ascontiguousarray(image), fps)
 
 
 @dataclass(eq=False)
