@@ -28,21 +28,21 @@ from pathlib import Path
 import cv2
 import numpy as np
 from results_io import write_results
-from skimage.data import astronaut
 
 from nodes.capture.meshing import build_mesh
+from nodes.face_images import ASTRONAUT, shipped_image
 from nodes.io.landmarks import read_landmarks
 from nodes.markup import load_markup
 from nodes.retarget.cartoon import cartoon_face
 from nodes.retarget.head3d import stylised_head
 
-ASTRONAUT = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
+ASTRONAUT_68 = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
 
 
 def write_run(folder: Path, frames: int) -> None:
     """A run folder with every file the viewer reads, ``frames`` long."""
     markup = load_markup("capture44")
-    landmarks = read_landmarks(ASTRONAUT)
+    landmarks = read_landmarks(ASTRONAUT_68)
     mesh = build_mesh(markup.select(landmarks), markup, 300)
     t = np.arange(frames)[:, None, None]
     wobble = np.concatenate([3 * np.sin(t / 15.0), 2 * np.cos(t / 11.0)], axis=2)
@@ -71,7 +71,7 @@ def write_run(folder: Path, frames: int) -> None:
         frame_index=np.arange(frames),
         time_s=np.arange(frames) / 30.0,
     )
-    photo = cv2.resize(astronaut()[:, :, ::-1], (640, 480))
+    photo = cv2.resize(shipped_image(ASTRONAUT), (640, 480))
     cartoon, _ = cartoon_face(512)
     for name, base, size in (("source.mp4", photo, (640, 480)), ("cartoon.mp4", cartoon, (512, 512))):
         writer = cv2.VideoWriter(str(folder / name), cv2.VideoWriter_fourcc(*"mp4v"), 30.0, size)

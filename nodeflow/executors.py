@@ -133,6 +133,12 @@ def _count_attempt(folder: Path) -> int:
     return attempt
 
 
+class MissingExtra(NodeflowError):
+    """An optional dependency a command line option needs is not installed (exit 2)."""
+
+    exit_code = EXIT_INVALID
+
+
 class LocalExecutor:
     """Runs the tasks one after the other in this process."""
 
@@ -162,7 +168,8 @@ class DaskExecutor:
             import dask
             from distributed import Client, LocalCluster
         except ImportError as exc:
-            raise NodeflowError("the dask executor needs dask.distributed (pip install distributed)") from exc
+            raise MissingExtra("--executor dask needs dask.distributed, an optional dependency: "
+                               "pip install 'nodeflow-capture[dask]' (or pip install distributed)") from exc
         self._cluster = None
         self._futures: dict[Any, Task] = {}
         if address is None:

@@ -16,12 +16,15 @@ from nodeflow.jsonfile import dumps
 from nodeflow.outdir import PARTIAL_PREFIX
 from nodeflow.validate import CompiledGraph
 
+DISTRIBUTION = "nodeflow-capture"
+"""The distribution's name on PyPI (``nodeflow`` there is another project); it installs ``nodeflow``."""
+
 
 def package_versions() -> dict[str, str]:
     """Versions of Python, nodeflow and every installed dependency of nodeflow."""
     versions = {"python": platform.python_version(), "nodeflow": __version__}
     try:
-        requirements = importlib.metadata.requires("nodeflow") or []
+        requirements = importlib.metadata.requires(DISTRIBUTION) or []
     except importlib.metadata.PackageNotFoundError:
         requirements = []
     for req in requirements:

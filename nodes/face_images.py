@@ -11,15 +11,24 @@ import numpy as np
 from nodes.errors import InputError
 from nodes.io.landmarks import read_landmarks
 
-ASTRONAUT_LANDMARKS = Path(__file__).parent / "data" / "astronaut_68.json"
+DATA = Path(__file__).parent / "data"
+ASTRONAUT_LANDMARKS = DATA / "astronaut_68.json"
+ASTRONAUT = DATA / "astronaut.png"
+COFFEE = DATA / "coffee.png"
+
+
+def shipped_image(path: Path) -> np.ndarray:
+    """A sample photo shipped in ``nodes/data`` (see its README for the licences), BGR uint8."""
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise InputError(f"the shipped image {path} is missing or unreadable (a broken install?)")
+    return image
 
 
 def load_face(image: str, landmarks: str | None) -> tuple[np.ndarray, np.ndarray]:
     """The source photo (H, W, 3) uint8 BGR and its (68, 2) iBUG landmarks."""
     if image == "astronaut":
-        from skimage import data
-
-        bgr = cv2.cvtColor(data.astronaut(), cv2.COLOR_RGB2BGR)
+        bgr = shipped_image(ASTRONAUT)
         points = landmarks or str(ASTRONAUT_LANDMARKS)
         return bgr, (np.asarray(json.loads(Path(points).read_text())["points"])
                      if landmarks is None else read_landmarks(points))

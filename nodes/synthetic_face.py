@@ -34,7 +34,7 @@ from scipy import ndimage
 from nodeflow.cache import file_token
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
-from nodes.face_images import load_face, place_face
+from nodes.face_images import COFFEE, load_face, place_face, shipped_image
 from nodes.face_motion import FaceMotion
 from nodes.occluder import HandOccluder
 from nodes.types import FRAME, Frame
@@ -160,9 +160,7 @@ class SyntheticFace(Source):
 
     def _no_face(self) -> np.ndarray:
         """A frame of another scene, the size of the clip (after ``cut_at``)."""
-        from skimage import data
-
-        scene = cv2.cvtColor(data.coffee(), cv2.COLOR_RGB2BGR)
+        scene = shipped_image(COFFEE)
         return cv2.resize(scene, (self.params.width, self.params.height), interpolation=cv2.INTER_AREA)
 
     def packets(self) -> Iterator[tuple[int, dict[str, Any]]]:

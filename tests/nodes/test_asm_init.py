@@ -7,10 +7,10 @@ import json
 import cv2
 import numpy as np
 import pytest
-from skimage import data
 
 from nodeflow.errors import UserError
 from nodes.asm_init import ASMInit, NoFaceError
+from nodes.face_images import ASTRONAUT, shipped_image
 from nodes.types import Frame
 
 
@@ -21,7 +21,7 @@ def _node(**params) -> ASMInit:
 
 
 def _astronaut() -> Frame:
-    return Frame(0, 0.0, cv2.cvtColor(data.astronaut(), cv2.COLOR_RGB2BGR))
+    return Frame(0, 0.0, shipped_image(ASTRONAUT))
 
 
 def _blank() -> Frame:

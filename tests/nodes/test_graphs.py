@@ -36,7 +36,7 @@ def test_demo_runs_and_writes_capture_outputs(tmp_path):
     assert cap["feature_points"].shape == (20, 44, 2) and cap["triangles"].shape[1] == 3
     np.testing.assert_array_equal(cap["frame_index"], np.arange(20))
     rows = (tmp_path / "capture.csv").read_text().splitlines()
-    assert len(rows) == 21 and rows[0].startswith("frame,time_s,valid,x0,y0")
+    assert len(rows) == 21 and rows[0].startswith("frame,time_s,valid,confidence,x_0,y_0")
     video = cv2.VideoCapture(str(tmp_path / "overlay.mp4"))
     assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 20
     assert cap["vertex_error"].shape == cap["vertices"].shape[:2]

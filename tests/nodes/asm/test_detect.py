@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import cv2
 import numpy as np
-from skimage import data
 
 from nodes.asm.detect import Detection, FaceDetector
+from nodes.face_images import ASTRONAUT, shipped_image
+
+ROCKET = Path(__file__).resolve().parents[2] / "data" / "rocket.jpg"
 
 
 def test_a_face_less_image_reports_no_face():
@@ -15,7 +19,7 @@ def test_a_face_less_image_reports_no_face():
     for detector in (FaceDetector(), FaceDetector(confirm_fallbacks=True)):
         assert detector.detect(noise) is None
         assert detector.detect(np.full((360, 640), 128, np.uint8)) is None
-        assert detector.detect(cv2.cvtColor(data.rocket(), cv2.COLOR_RGB2GRAY)) is None
+        assert detector.detect(cv2.imread(str(ROCKET), cv2.IMREAD_GRAYSCALE)) is None
 
 
 def test_confirming_fallbacks_rejects_a_false_face_a_rotated_try_finds():
@@ -27,7 +31,7 @@ def test_confirming_fallbacks_rejects_a_false_face_a_rotated_try_finds():
 
 
 def test_the_astronaut_face_is_found():
-    gray = cv2.cvtColor(data.astronaut(), cv2.COLOR_RGB2GRAY)
+    gray = cv2.cvtColor(shipped_image(ASTRONAUT), cv2.COLOR_BGR2GRAY)
     found = FaceDetector().detect(gray)
     assert found is not None and found.kind == "frontal"
     assert 150 < found.centre[0] < 300 and 50 < found.centre[1] < 250
