@@ -23,6 +23,7 @@ from pathlib import Path
 
 from nodeflow import __version__
 from nodeflow.ablation_report import write_report
+from nodeflow.api import graph_path
 from nodeflow.cache import Cache, default_cache_dir
 from nodeflow.describe import describe_all, describe_text
 from nodeflow.draw import to_dot, to_mermaid, to_png
@@ -61,7 +62,7 @@ def _pairs(items: list[str], flag: str) -> dict[str, str]:
 
 
 def _add_graph_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("graph", type=Path, help="graph file (YAML)")
+    p.add_argument("graph", type=Path, help="graph file (YAML), or a shipped graph's name (demo, capture2d)")
     p.add_argument("-i", "--input", action="append", default=[], metavar="NAME=VALUE",
                    help="value of a graph input (repeatable)")
     p.add_argument("-s", "--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
@@ -189,7 +190,13 @@ def written_lines(paths: list[Path], out_dir: Path, fold_above: int = 5) -> list
     return lines
 
 
+def _graph_file(args: argparse.Namespace) -> None:
+    """``args.graph`` as a file: a path, or a shipped graph's name (``demo``, ``ablations/real``)."""
+    args.graph = graph_path(args.graph)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    _graph_file(args)
     inputs = _pairs(args.input, "-i")
     cache = None if args.no_cache or args.mode != "batch" else Cache(args.cache_dir)
     progress = False if args.no_progress else None
@@ -268,6 +275,7 @@ def _print_results(results: list[dict]) -> None:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
+    _graph_file(args)
     inputs = _pairs(args.input, "-i")
     name = _clip_input(args.graph, args.clip_input, inputs)
     values: list[str] = []
@@ -309,6 +317,7 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    _graph_file(args)
     graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set,
                        allow_any_include=args.allow_any_include)
     print(f"{args.graph}: ok ({len(graph.nodes)} nodes, {len(graph.edges)} edges, "
@@ -333,6 +342,7 @@ def _cmd_nodes(args: argparse.Namespace) -> int:
 
 
 def _cmd_graph(args: argparse.Namespace) -> int:
+    _graph_file(args)
     graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set, require_inputs=False,
                        allow_any_include=args.allow_any_include)
     if args.format == "png":

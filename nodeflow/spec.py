@@ -34,6 +34,7 @@ the spec against the node registry is :mod:`nodeflow.validate`'s job.
 from __future__ import annotations
 
 import copy
+import importlib.util
 import os
 import re
 from dataclasses import dataclass, field
@@ -46,7 +47,17 @@ from nodeflow.yamlio import LineDict, load_yaml_file, parse_scalar
 TOP_KEYS = ("name", "description", "inputs", "vars", "stream_inputs", "nodes", "outputs")
 NODE_KEYS = ("type", "params", "inputs", "static", "flow", "description")
 INCLUDE_KEYS = ("include", "with", "inputs", "description")
-SHIPPED_GRAPHS = Path(__file__).resolve().parents[1] / "graphs"
+
+
+def _shipped_graphs() -> Path:
+    """The shipped graphs: the package ``nodeflow.graphs`` (the repository's ``graphs/``)."""
+    spec = importlib.util.find_spec("nodeflow.graphs")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(next(iter(spec.submodule_search_locations))).resolve()
+    return Path(__file__).resolve().parents[1] / "graphs"
+
+
+SHIPPED_GRAPHS = _shipped_graphs()
 INPUT_DECL_KEYS = ("default", "description", "required")
 REF_KEYS = ("from", "back_edge", "latest", "initial")
 STREAM_INPUTS_NODE = "inputs"

@@ -32,8 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     default = _default_faces()
     train = verbs.add_parser("train", help="train a model from images with iBUG .pts files")
     train.add_argument("--data", type=Path, default=default, help=f"face folder (default {default})")
-    train.add_argument("--out", type=Path, default=DEFAULT_MODEL,
-                       help=f"model file (default {DEFAULT_MODEL})")
+    train.add_argument("--out", type=Path, required=True,
+                       help="model file to write (use it with --model, or a node's params.model)")
     train.add_argument("--variance", type=float, default=0.98, help="shape variance the modes keep")
     train.add_argument("--max-faces", type=int, default=None, help="train on the first N faces only")
     train.add_argument("--no-progress", action="store_true")
@@ -59,6 +59,9 @@ def _need_data(path: Path | None) -> Path:
 
 
 def _train(args: argparse.Namespace) -> int:
+    if args.out.resolve() == DEFAULT_MODEL.resolve():
+        raise UserError(f"--out {args.out} is the shipped model; write a new model elsewhere and use it "
+                        "with --model (or a node's params.model)")
     data = _need_data(args.data)
     with threadpool_limits(1):
         model = train_asm(data, SearchSettings(), args.variance, max_faces=args.max_faces,

@@ -205,3 +205,13 @@ def test_debug_is_accepted_after_the_subcommand(tmp_path, capsys):
     path.write_text("nodes:\n  a: {type: Counter}\n")
     assert main(["validate", str(path), "--debug"]) == 0
     assert main(["--debug", "validate", str(path)]) == 0
+
+
+def test_a_shipped_graph_is_found_by_name(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate", "demo"]) == 0
+    assert "demo.yaml: ok" in capsys.readouterr().out
+    assert main(["validate", "ablations/real", "-i", "video=x.mp4", "-i", "reference=r.npz"]) in (0, 2)
+    capsys.readouterr()
+    assert main(["validate", "no_such_graph"]) == 2
+    assert "shipped graphs: " in capsys.readouterr().err

@@ -38,3 +38,15 @@ def test_eval_without_data_or_with_a_bad_model_is_a_clear_error(tmp_path, capsys
     assert main(["asm", "train", "--data", str(tmp_path / "absent"), "--out", str(tmp_path / "m.npz")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "does not exist" in err
+
+
+def test_asm_train_needs_an_out_file_and_never_writes_over_the_shipped_model(tmp_path, capsys):
+    import pytest
+
+    from nodes.asm.model_file import DEFAULT_MODEL
+
+    with pytest.raises(SystemExit):
+        main(["asm", "train", "--data", str(tmp_path)])
+    assert "--out" in capsys.readouterr().err
+    assert main(["asm", "train", "--data", str(tmp_path), "--out", str(DEFAULT_MODEL)]) == 1
+    assert "is the shipped model" in capsys.readouterr().err
