@@ -25,15 +25,14 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from nodeflow_capture.asm.dataset import find_faces
+from nodeflow_capture.asm.detect import FaceDetector
+from nodeflow_capture.asm.evaluate import THRESHOLD, evaluate_faces, plot_ced, summarise
+from nodeflow_capture.asm.fit import fit_asm, start_shape
+from nodeflow_capture.asm.model_file import ASMModel
+from nodeflow_capture.shared_data import shared_data_dir
 from results_io import write_results
 from threadpoolctl import threadpool_limits
-
-from nodes.asm.dataset import find_faces
-from nodes.asm.detect import FaceDetector
-from nodes.asm.evaluate import THRESHOLD, evaluate_faces, plot_ced, summarise
-from nodes.asm.fit import fit_asm, start_shape
-from nodes.asm.model_file import ASMModel
-from nodes.shared_data import shared_data_dir
 
 SEARCHES = {"regression (default)": {"search": "regression"},
             "profiles 2D": {"search": "profiles", "profile": "2d"},

@@ -25,11 +25,11 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.shared_data import shared_data_dir
 from results_io import write_results
 
 from nodeflow.graph import load_graph
 from nodeflow.runs import run_graph
-from nodes.shared_data import shared_data_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAIN = ("lk", "anchor", "pf", "guess", "lm", "features", "monitor")

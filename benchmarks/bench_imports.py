@@ -1,6 +1,6 @@
 """Import time of every node module and the demo's start-up, each in fresh processes.
 
-Per node module of ``nodes.catalog``: the wall time of ``python -c "import
+Per node module of ``nodeflow_capture.catalog``: the wall time of ``python -c "import
 MODULE"`` minus that of an empty interpreter, median of ``--repeat`` fresh
 processes, and which of the project's libraries it loads. The demo's
 start-up: ``nodeflow validate graphs/demo.yaml`` (import, registry, graph
@@ -24,7 +24,8 @@ import numpy as np
 from results_io import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-LIBRARIES = ("nodes.asm", "nodes.retarget", "nodes.stereo", "matplotlib", "pyvista")
+LIBRARIES = ("asm", "retarget", "stereo", "matplotlib", "pyvista")
+PACKAGES = ("nodeflow_capture", "nodes")  # the face package's import name now, and before it had its own
 
 
 def _wall(code: list[str], root: Path, repeat: int) -> float:
@@ -39,16 +40,17 @@ def _wall(code: list[str], root: Path, repeat: int) -> float:
 
 
 def node_modules(root: Path) -> list[str]:
-    """The modules the catalog imports node classes from (``from nodes.x import Y`` lines)."""
+    """The modules the catalog imports node classes from (``from nodeflow_capture.x import Y`` lines)."""
     text = (root / "nodes" / "catalog.py").read_text()
-    return sorted({line.split()[1] for line in text.splitlines() if line.startswith("from nodes.")})
+    return sorted({line.split()[1] for line in text.splitlines()
+                   if line.startswith(tuple(f"from {package}." for package in PACKAGES))})
 
 
 def loaded_libraries(module: str, root: Path) -> list[str]:
     """Which of :data:`LIBRARIES` importing ``module`` loads."""
     code = (f"import sys, json; import {module}; "
-            f"print(json.dumps(sorted({{m.split('.')[0] if m.split('.')[0] != 'nodes' else "
-            f"'.'.join(m.split('.')[:2]) for m in sys.modules}})))")
+            f"print(json.dumps(sorted({{m.split('.')[1] if m.split('.')[0] in {PACKAGES!r} and '.' in m "
+            f"else m.split('.')[0] for m in sys.modules}})))")
     out = subprocess.run([sys.executable, "-c", code], cwd=root, env={**os.environ, "PYTHONPATH": str(root)},
                          check=True, capture_output=True, text=True).stdout
     names = set(json.loads(out))

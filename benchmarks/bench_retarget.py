@@ -27,21 +27,20 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.io.landmarks import read_landmarks
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.rbf import MultiquadricRBF
+from nodeflow_capture.retarget.rig import build_rig
+from nodeflow_capture.retarget.shell import ShellDeformer
+from nodeflow_capture.retarget.similarity import apply
+from nodeflow_capture.retarget.surface import SurfacePoints
+from nodeflow_capture.retarget.targets import Target3D, load_target2d, load_target3d
+from nodeflow_capture.retarget.warp2d import PiecewiseAffineWarp
+from nodeflow_capture.shared_data import shared_data_dir
 from results_io import write_results
 from scipy.spatial import Delaunay
 from threadpoolctl import threadpool_limits
-
-from nodes.capture.meshing import build_mesh
-from nodes.io.landmarks import read_landmarks
-from nodes.markup import load_markup
-from nodes.retarget.rbf import MultiquadricRBF
-from nodes.retarget.rig import build_rig
-from nodes.retarget.shell import ShellDeformer
-from nodes.retarget.similarity import apply
-from nodes.retarget.surface import SurfacePoints
-from nodes.retarget.targets import Target3D, load_target2d, load_target3d
-from nodes.retarget.warp2d import PiecewiseAffineWarp
-from nodes.shared_data import shared_data_dir
 
 ASTRONAUT = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
 MARKUP = load_markup("capture44")

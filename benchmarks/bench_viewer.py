@@ -27,14 +27,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.face_images import ASTRONAUT, shipped_image
+from nodeflow_capture.io.landmarks import read_landmarks
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.cartoon import cartoon_face
+from nodeflow_capture.retarget.head3d import stylised_head
 from results_io import write_results
-
-from nodes.capture.meshing import build_mesh
-from nodes.face_images import ASTRONAUT, shipped_image
-from nodes.io.landmarks import read_landmarks
-from nodes.markup import load_markup
-from nodes.retarget.cartoon import cartoon_face
-from nodes.retarget.head3d import stylised_head
 
 ASTRONAUT_68 = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
 
@@ -85,9 +84,9 @@ def write_run(folder: Path, frames: int) -> None:
 OPEN = """
 import json, sys, time
 t0 = time.perf_counter()
-from nodes.pyvista_backend import pyvista
-from viewer.run_data import load_run
-from viewer.scene import Scene
+from nodeflow_capture.pyvista_backend import pyvista
+from nodeflow_viewer.run_data import load_run
+from nodeflow_viewer.scene import Scene
 run = load_run(sys.argv[1])
 t1 = time.perf_counter()
 scene = Scene(pyvista(True), run, True, scalars="error")
@@ -98,9 +97,9 @@ print(json.dumps({"load_s": t1 - t0, "scene_and_first_image_s": t2 - t1, "open_s
 
 
 def per_frame(folder: Path, frames: int, multi_samples: int) -> dict:
-    from nodes.pyvista_backend import pyvista
-    from viewer.run_data import load_run
-    from viewer.scene import Scene
+    from nodeflow_capture.pyvista_backend import pyvista
+    from nodeflow_viewer.run_data import load_run
+    from nodeflow_viewer.scene import Scene
 
     run = load_run(folder)
     scene = Scene(pyvista(True), run, True, scalars="error", multi_samples=multi_samples)

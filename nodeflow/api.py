@@ -159,7 +159,7 @@ def run(graph: str | Path, inputs: dict[str, Any] | None = None, set: list[str] 
         The graph outputs to collect (default: all of them).
     sources : dict of str to iterable, optional
         Source nodes to feed from Python (see the module docstring); e.g.
-        ``{"src": nodes.types.frames(video_array)}``.
+        ``{"src": nodeflow_capture.types.frames(video_array)}``.
     out_dir : str or Path, optional
         Run every node (writers included) into this folder, with its manifest;
         without it nothing is written.

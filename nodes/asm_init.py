@@ -3,7 +3,7 @@
 Variants (``variant``):
 
 * ``asm`` (default) — OpenCV cascade detection, then the multi-resolution
-  Active Shape Model search (:mod:`nodes.asm`) from the detector kind's mean
+  Active Shape Model search (:mod:`nodeflow_capture.asm`) from the detector kind's mean
   shape; on a re-detection the search starts from the last good shape's
   parameters posed in the new box.
 * ``box`` — the detector kind's mean shape in the box, no search (ablation).
@@ -34,18 +34,18 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from nodeflow_capture.asm.detect import FaceDetector
+from nodeflow_capture.asm.fit import best_fit, start_shape
+from nodeflow_capture.asm.model_file import DEFAULT_MODEL, ASMModel
+from nodeflow_capture.io.landmarks import read_landmarks
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import FRAME, POINTS, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.cache import file_token
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output, Value
-from nodes.asm.detect import FaceDetector
-from nodes.asm.fit import best_fit, start_shape
-from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
-from nodes.io.landmarks import read_landmarks
-from nodes.markup import load_markup
-from nodes.types import FRAME, POINTS, Frame
 
 LANDMARKS = Array((68, 2), "float32")
 

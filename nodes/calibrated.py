@@ -8,11 +8,12 @@ SyntheticStereo).
 
 from __future__ import annotations
 
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.stereo.port_types import CALIBRATION
+
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Static
-from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.port_types import CALIBRATION
 
 
 class Calibrated(Node):

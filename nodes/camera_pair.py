@@ -9,7 +9,7 @@ time; streams of different lengths or frame rates, or whose timestamps
 drift more than half a frame apart, are an error naming both.
 
 Each frame is decoded once; its gray image and gradients are computed once,
-on first use, and shared by every node (:class:`nodes.types.Frame`).
+on first use, and shared by every node (:class:`nodeflow_capture.types.Frame`).
 Timestamps are the container's presentation times in microseconds (the
 camera clock for a live source).
 
@@ -32,13 +32,13 @@ from typing import Any
 
 import cv2
 import numpy as np
+from nodeflow_capture.types import FRAME, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.cache import file_token
 from nodeflow.errors import UserError
 from nodeflow.node import Source
 from nodeflow.ports import Output
-from nodes.types import FRAME, Frame
 
 Decoded = tuple[float, np.ndarray, float]
 

@@ -38,19 +38,19 @@ from typing import Any
 
 import cv2
 import numpy as np
+from nodeflow_capture.io.overlay import draw_mesh
+from nodeflow_capture.io.run_folder import CAPTURE3D_DIR, CAPTURE_CSV, CAPTURE_NPZ, OVERLAY_MP4, SOURCE_MP4
+from nodeflow_capture.io.run_folder import CaptureKeys as K
+from nodeflow_capture.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
+from nodeflow_capture.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.mesh_io import write_ply
+from nodeflow_capture.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, VERTICES3D, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Value
-from nodes.io.overlay import draw_mesh
-from nodes.io.run_folder import CAPTURE3D_DIR, CAPTURE_CSV, CAPTURE_NPZ, OVERLAY_MP4, SOURCE_MP4
-from nodes.io.run_folder import CaptureKeys as K
-from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
-from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
-from nodes.markup import load_markup
-from nodes.retarget.mesh_io import write_ply
-from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, VERTICES3D, Frame, Mesh
 
 # Per-frame arrays that are in capture.npz only when their inputs are connected.
 OPTIONAL = (K.VERTEX_ERROR, K.FEATURE_CONFIDENCE, K.VISIBILITY, K.VERTICES3D, K.REPROJECTION_ERROR,

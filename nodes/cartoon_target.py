@@ -13,13 +13,13 @@ YAML::
 
 from __future__ import annotations
 
+from nodeflow_capture.face_targets import OnceTarget, files_token
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.port_types import TARGET2D
+from nodeflow_capture.retarget.targets import Target2D, load_target2d
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.ports import Output
-from nodes.face_targets import OnceTarget, files_token
-from nodes.markup import load_markup
-from nodes.retarget.port_types import TARGET2D
-from nodes.retarget.targets import Target2D, load_target2d
 
 
 class CartoonTarget(OnceTarget):

@@ -10,14 +10,14 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from nodeflow_capture.asm.dataset import find_faces, split
+from nodeflow_capture.asm.evaluate import THRESHOLD, evaluate_faces, summarise, write_report
+from nodeflow_capture.asm.model_file import DEFAULT_MODEL, ASMModel, SearchSettings
+from nodeflow_capture.asm.train import train_asm
+from nodeflow_capture.shared_data import shared_data_dir
 from threadpoolctl import threadpool_limits
 
 from nodeflow.errors import EXIT_INVALID, EXIT_OK, UserError
-from nodes.asm.dataset import find_faces, split
-from nodes.asm.evaluate import THRESHOLD, evaluate_faces, summarise, write_report
-from nodes.asm.model_file import DEFAULT_MODEL, ASMModel, SearchSettings
-from nodes.asm.train import train_asm
-from nodes.shared_data import shared_data_dir
 
 
 def _default_faces() -> Path | None:

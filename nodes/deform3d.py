@@ -1,8 +1,8 @@
 """Deform3D: the 3D target mesh follows the driving points by a shell-style deformation (SPEC §5).
 
 On the first frame the driving points (on the target surface, from
-:class:`~nodes.rbf_retarget.RBFRetarget`) and the target mesh give the
-:class:`~nodes.retarget.shell.ShellDeformer`: −k_s Δd + k_b Δ²d = 0 with the
+:class:`~nodeflow_capture.rbf_retarget.RBFRetarget`) and the target mesh give the
+:class:`~nodeflow_capture.retarget.shell.ShellDeformer`: −k_s Δd + k_b Δ²d = 0 with the
 driving points as constraints, factorised once into a response matrix. Each
 frame only the constraint values change: the driving points' displacements
 (already scaled, direction-adjusted and, for a monocular capture, lifted
@@ -23,18 +23,18 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
+from nodeflow_capture.retarget import similarity
+from nodeflow_capture.retarget.port_types import DRIVING, HEAD, RIG, TARGET3D
+from nodeflow_capture.retarget.rig import Rig
+from nodeflow_capture.retarget.shell import ShellDeformer
+from nodeflow_capture.retarget.surface import SurfacePoints
+from nodeflow_capture.retarget.targets import Target3D
+from nodeflow_capture.types import VERTICES3D
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.retarget import similarity
-from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET3D
-from nodes.retarget.rig import Rig
-from nodes.retarget.shell import ShellDeformer
-from nodes.retarget.surface import SurfacePoints
-from nodes.retarget.targets import Target3D
-from nodes.types import VERTICES3D
 
 
 class Deform3D(Node):

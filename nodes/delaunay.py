@@ -18,13 +18,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.meshing import build_mesh, repose
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import MESH, POINTS, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.capture.meshing import build_mesh, repose
-from nodes.markup import load_markup
-from nodes.types import MESH, POINTS, Mesh
 
 
 class Delaunay(Node):

@@ -1,7 +1,7 @@
 """The libraries' error about the user's data, declared apart from the CLI.
 
-Library code (``nodes.asm``, ``nodes.capture``, ``nodes.io``, ``nodes.retarget``,
-``nodes.stereo``, ``viewer``) raises :class:`InputError` — an ordinary
+Library code (``nodeflow_capture.asm``, ``.capture``, ``.io``, ``.retarget``,
+``.stereo``, ``nodeflow_viewer``) raises :class:`InputError` — an ordinary
 ``ValueError`` — or a subclass of it when a file, array or setting it was
 given cannot be used; its message names what is wrong and where. The package
 registers the class with the framework (``nodes/__init__.py``), so the node

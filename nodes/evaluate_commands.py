@@ -18,10 +18,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from nodeflow import jsonfile
-from nodeflow.errors import EXIT_OK, UserError
-from nodes.evaluation.reference import (
+from nodeflow_capture.evaluation.reference import (
     ReferenceScore,
     load_reference,
     per_frame_json,
@@ -29,11 +26,14 @@ from nodes.evaluation.reference import (
     score_capture,
     score_landmarks68,
 )
-from nodes.io.landmarks import read_openface_csv
-from nodes.io.run_folder import CAPTURE_NPZ, LANDMARKS68_CSV, MANIFEST_JSON
-from nodes.io.run_folder import CaptureKeys as K
-from nodes.markup import load_markup
-from nodes.shared_data import shared_data_dir
+from nodeflow_capture.io.landmarks import read_openface_csv
+from nodeflow_capture.io.run_folder import CAPTURE_NPZ, LANDMARKS68_CSV, MANIFEST_JSON
+from nodeflow_capture.io.run_folder import CaptureKeys as K
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.shared_data import shared_data_dir
+
+from nodeflow import jsonfile
+from nodeflow.errors import EXIT_OK, UserError
 
 
 def register(sub: argparse._SubParsersAction) -> None:

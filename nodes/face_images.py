@@ -7,9 +7,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from nodes.errors import InputError
-from nodes.io.landmarks import read_landmarks
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.landmarks import read_landmarks
 
 DATA = Path(__file__).parent / "data"
 ASTRONAUT_LANDMARKS = DATA / "astronaut_68.json"

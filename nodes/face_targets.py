@@ -10,10 +10,11 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from nodeflow_capture.types import FRAME, Frame
+
 from nodeflow.cache import file_token
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.types import FRAME, Frame
 
 
 def files_token(*files: str | None) -> str:

@@ -5,10 +5,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.types import MESH, POINTS, VERTICES, Mesh
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.types import MESH, POINTS, VERTICES, Mesh
 
 
 class FeatureVertices(Node):

@@ -14,13 +14,13 @@ YAML::
 
 from __future__ import annotations
 
+from nodeflow_capture.face_targets import OnceTarget, files_token
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.port_types import TARGET3D
+from nodeflow_capture.retarget.targets import Target3D, load_target3d
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.ports import Output
-from nodes.face_targets import OnceTarget, files_token
-from nodes.markup import load_markup
-from nodes.retarget.port_types import TARGET3D
-from nodes.retarget.targets import Target3D, load_target3d
 
 
 class HeadTarget(OnceTarget):

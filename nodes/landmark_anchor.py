@@ -3,7 +3,7 @@
 Tracking alone (LK + particle filter + LM) accumulates its errors over a clip;
 on real video it leaves the face. This node fits the Active Shape Model on
 every ``every``-th frame, started from the frontal mean shape posed by the
-similarity onto the previous fit (:func:`nodes.asm.track.fit_tracked`): an
+similarity onto the previous fit (:func:`nodeflow_capture.asm.track.fit_tracked`): an
 estimate that does not drift, since each frame's search starts afresh and
 only the pose is carried over, and that does not share the tracker's errors
 (``start: tracked`` poses it on this frame's LK points instead). The mesh
@@ -37,18 +37,18 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from nodeflow_capture.asm.detect import FaceDetector
+from nodeflow_capture.asm.fit import fit_asm, start_shape
+from nodeflow_capture.asm.model_file import DEFAULT_MODEL, ASMModel
+from nodeflow_capture.asm.track import fit_tracked
+from nodeflow_capture.geometry import median_distance, rms_radius
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import CONFIDENCE, FRAME, POINTS, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.cache import file_token
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.asm.detect import FaceDetector
-from nodes.asm.fit import fit_asm, start_shape
-from nodes.asm.model_file import DEFAULT_MODEL, ASMModel
-from nodes.asm.track import fit_tracked
-from nodes.geometry import median_distance, rms_radius
-from nodes.markup import load_markup
-from nodes.types import CONFIDENCE, FRAME, POINTS, Frame
 
 
 class LandmarkAnchor(Node):

@@ -1,7 +1,7 @@
 """Landmarks68Writer: the 68 iBUG landmarks per frame, in the CSV layout OpenFace writes.
 
 The landmarks of each detection (the first frame, every re-detection) are
-tied to the capture mesh built on that frame (:mod:`nodes.capture.landmark_map`)
+tied to the capture mesh built on that frame (:mod:`nodeflow_capture.capture.landmark_map`)
 and carried by the tracked vertices on the frames after it, so scripts
 written for OpenFace's output read a capture directly::
 
@@ -25,14 +25,14 @@ import csv
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.capture.landmark_map import LandmarkMap, carry, map_points
+from nodeflow_capture.io.landmarks import write_pts
+from nodeflow_capture.io.run_folder import LANDMARKS68_CSV
+from nodeflow_capture.types import CONFIDENCE, FRAME, MESH, VERTICES, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input
-from nodes.capture.landmark_map import LandmarkMap, carry, map_points
-from nodes.io.landmarks import write_pts
-from nodes.io.run_folder import LANDMARKS68_CSV
-from nodes.types import CONFIDENCE, FRAME, MESH, VERTICES, Frame, Mesh
 
 OPENFACE_HEADER = ["frame", "timestamp", "confidence", "success",
                    *(f"x_{i}" for i in range(68)), *(f"y_{i}" for i in range(68))]

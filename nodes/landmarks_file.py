@@ -17,13 +17,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import FRAME, POINTS, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.markup import load_markup
-from nodes.types import FRAME, POINTS, Frame
 
 
 class LandmarksFile(Node):

@@ -22,12 +22,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.harmonic import HarmonicSolver
+from nodeflow_capture.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.capture.harmonic import HarmonicSolver
-from nodes.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 
 
 def affine_motion(points: np.ndarray, displacement: np.ndarray, at: np.ndarray) -> np.ndarray:

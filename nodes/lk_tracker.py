@@ -24,12 +24,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.lk import LKParams, track_points
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import CONFIDENCE, FRAME, POINTS, Frame
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.capture.lk import LKParams, track_points
-from nodes.markup import load_markup
-from nodes.types import CONFIDENCE, FRAME, POINTS, Frame
 
 
 class LKTracker(Node):

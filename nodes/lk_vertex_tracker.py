@@ -18,11 +18,11 @@ from typing import Any
 
 import cv2
 import numpy as np
+from nodeflow_capture.types import FRAME, MESH, VERTICES, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
 
 
 class LKVertexTracker(Node):

@@ -55,15 +55,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.keyframes import KeyframeSet
+from nodeflow_capture.capture.lm import LMParams, track_frame
+from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.photometric import DATA_TERMS, Reference, make_reference
+from nodeflow_capture.geometry import median_distance, rms_radius
+from nodeflow_capture.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.capture.keyframes import KeyframeSet
-from nodes.capture.lm import LMParams, track_frame
-from nodes.capture.mesh_model import MeshModel
-from nodes.capture.photometric import DATA_TERMS, Reference, make_reference
-from nodes.geometry import median_distance, rms_radius
-from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
 
 def vertex_visibility(mesh: Mesh, triangle_visibility: np.ndarray) -> np.ndarray:

@@ -13,9 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-
-from nodes.errors import InputError
-from nodes.io.landmarks import read_landmarks
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.landmarks import read_landmarks
 
 MARKUP_DIR = Path(__file__).parent / "markups"
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import POINTS
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output
-from nodes.markup import load_markup
-from nodes.types import POINTS
 
 
 class MarkupSelect(Node):

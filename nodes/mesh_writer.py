@@ -24,17 +24,17 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from nodeflow_capture.io.run_folder import TARGET3D_NPZ
+from nodeflow_capture.io.spill import FrameLog, SpillArray, spill_folder, write_npz
+from nodeflow_capture.retarget.gltf import write_morph_animation
+from nodeflow_capture.retarget.mesh_io import write_obj, write_ply
+from nodeflow_capture.retarget.port_types import TARGET3D
+from nodeflow_capture.retarget.targets import Target3D
+from nodeflow_capture.types import FRAME, VERTICES3D, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.io.run_folder import TARGET3D_NPZ
-from nodes.io.spill import FrameLog, SpillArray, spill_folder, write_npz
-from nodes.retarget.gltf import write_morph_animation
-from nodes.retarget.mesh_io import write_obj, write_ply
-from nodes.retarget.port_types import TARGET3D
-from nodes.retarget.targets import Target3D
-from nodes.types import FRAME, VERTICES3D, Frame
 
 
 class Mesh3DWriter(Node):

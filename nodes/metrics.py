@@ -24,15 +24,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.evaluation.histogram import ErrorHistogram, drift, last_vs_frame10
+from nodeflow_capture.io.run_folder import METRICS_JSON
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import CONFIDENCE, MESH, VERTICES, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow import jsonfile
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.evaluation.histogram import ErrorHistogram, drift, last_vs_frame10
-from nodes.io.run_folder import METRICS_JSON
-from nodes.markup import load_markup
-from nodes.types import CONFIDENCE, MESH, VERTICES, Mesh
 
 
 class Metrics(Node):

@@ -20,13 +20,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.evaluation.histogram import ErrorHistogram
+from nodeflow_capture.types import CONFIDENCE, MESH, VERTICES3D, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow import jsonfile
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.evaluation.histogram import ErrorHistogram
-from nodes.types import CONFIDENCE, MESH, VERTICES3D, Mesh
 
 
 class Metrics3D(Node):

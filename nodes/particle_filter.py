@@ -25,11 +25,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.particles import ParticleState, PFParams, filter_step, start_state
+from nodeflow_capture.types import CONFIDENCE, FRAME, POINTS, Frame
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.capture.particles import ParticleState, PFParams, filter_step, start_state
-from nodes.types import CONFIDENCE, FRAME, POINTS, Frame
 
 
 class ParticleFilter(Node):

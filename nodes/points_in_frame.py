@@ -16,11 +16,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.types import FRAME, POINTS, Frame
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output
-from nodes.types import FRAME, POINTS, Frame
 
 
 def outside_frame(points: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

@@ -1,6 +1,6 @@
 """RBFRetarget: the captured expression carried onto a target face (SPEC §4), head motion apart.
 
-On the first frame with vertices it builds the :class:`~nodes.retarget.rig.Rig`
+On the first frame with vertices it builds the :class:`~nodeflow_capture.retarget.rig.Rig`
 (multiquadric RBF with per-centre widths, trained on the feature points and
 the target's landmarks; the first-frame mesh mapped onto the target; the
 displacement scale of eqs. 12–13) and emits it once. Every frame with
@@ -30,15 +30,15 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.port_types import DRIVING, HEAD, RIG, TARGET
+from nodeflow_capture.retarget.rig import Rig, build_rig
+from nodeflow_capture.retarget.targets import Target2D, Target3D
+from nodeflow_capture.types import FRAME, MESH, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Array, Input, Output
-from nodes.markup import load_markup
-from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET
-from nodes.retarget.rig import Rig, build_rig
-from nodes.retarget.targets import Target2D, Target3D
-from nodes.types import FRAME, MESH, Frame, Mesh
 
 SOURCE_VERTICES = Array(("V", "D"))
 

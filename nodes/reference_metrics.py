@@ -1,7 +1,7 @@
 """ReferenceMetrics: a capture on a real clip scored against two reference trackers' landmarks.
 
 Real clips have no ground truth; the reference file (see
-:mod:`nodes.evaluation.reference`) holds what two independent trackers found
+:mod:`nodeflow_capture.evaluation.reference`) holds what two independent trackers found
 on every frame, and their disagreement sets the scale. Per frame the NME of
 the valid frames' feature points against the trackers' mean is collected;
 at the end ``metrics.json`` gets ``nme`` (mean, median, p95, max over valid
@@ -24,23 +24,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.folds import folded
+from nodeflow_capture.evaluation.reference import (
+    load_reference,
+    per_frame_json,
+    percent,
+    score_capture,
+)
+from nodeflow_capture.geometry import signed_areas
+from nodeflow_capture.io.run_folder import METRICS_JSON
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.types import FRAME, MESH, VERTICES, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow import jsonfile
 from nodeflow.cache import file_token
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.capture.folds import folded
-from nodes.evaluation.reference import (
-    load_reference,
-    per_frame_json,
-    percent,
-    score_capture,
-)
-from nodes.geometry import signed_areas
-from nodes.io.run_folder import METRICS_JSON
-from nodes.markup import load_markup
-from nodes.types import FRAME, MESH, VERTICES, Frame, Mesh
 
 
 class ReferenceMetrics(Node):

@@ -1,6 +1,6 @@
 """Render2D: the cartoon animation — the target image warped piecewise-affinely by the driving mesh (SPEC §5).
 
-Each frame the target mesh (the driving points, :class:`~nodes.rbf_retarget.RBFRetarget`)
+Each frame the target mesh (the driving points, :class:`~nodeflow_capture.rbf_retarget.RBFRetarget`)
 is moved to this frame's positions and the image warped triangle by triangle
 with bilinear colour interpolation; outside the mesh the image stays. The
 head's similarity is then applied to the whole picture (its border colour
@@ -24,18 +24,18 @@ from typing import Any
 
 import cv2
 import numpy as np
+from nodeflow_capture.io.run_folder import CARTOON_MP4
+from nodeflow_capture.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
+from nodeflow_capture.retarget.port_types import DRIVING, HEAD, RIG, TARGET2D
+from nodeflow_capture.retarget.rig import Rig
+from nodeflow_capture.retarget.targets import Target2D
+from nodeflow_capture.retarget.warp2d import PiecewiseAffineWarp
+from nodeflow_capture.types import FRAME, IMAGE, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.io.run_folder import CARTOON_MP4
-from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
-from nodes.retarget.port_types import DRIVING, HEAD, RIG, TARGET2D
-from nodes.retarget.rig import Rig
-from nodes.retarget.targets import Target2D
-from nodes.retarget.warp2d import PiecewiseAffineWarp
-from nodes.types import FRAME, IMAGE, Frame
 
 
 class Render2D(Node):

@@ -19,15 +19,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
+from nodeflow_capture.pyvista_backend import add_face, polydata, pyvista
+from nodeflow_capture.retarget.port_types import TARGET3D
+from nodeflow_capture.retarget.targets import Target3D
+from nodeflow_capture.types import FRAME, IMAGE, VERTICES3D, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
-from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
-from nodes.pyvista_backend import add_face, polydata, pyvista
-from nodes.retarget.port_types import TARGET3D
-from nodes.retarget.targets import Target3D
-from nodes.types import FRAME, IMAGE, VERTICES3D, Frame
 
 
 class Render3D(Node):

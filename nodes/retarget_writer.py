@@ -22,15 +22,15 @@ import csv
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.io.run_folder import RETARGET_NPZ
+from nodeflow_capture.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
+from nodeflow_capture.retarget.port_types import DRIVING, HEAD, RIG
+from nodeflow_capture.retarget.rig import Rig
+from nodeflow_capture.types import FRAME, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.io.run_folder import RETARGET_NPZ
-from nodes.io.spill import FrameLog, OptionalRows, SpillArray, spill_folder, write_npz
-from nodes.retarget.port_types import DRIVING, HEAD, RIG
-from nodes.retarget.rig import Rig
-from nodes.types import FRAME, Frame
 
 
 def head_columns(head: np.ndarray) -> list[float]:

@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+from nodeflow_capture.io.overlay import draw_mesh
+from nodeflow_capture.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
+from nodeflow_capture.types import FRAME, IMAGE, MESH, VERTICES, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input
-from nodes.io.overlay import draw_mesh
-from nodes.io.video import CODEC_DESCRIPTION, Codec, FrameWriter
-from nodes.types import FRAME, IMAGE, MESH, VERTICES, Frame, Mesh
 
 
 def labelled(image: np.ndarray, height: int, label: str) -> np.ndarray:

@@ -11,8 +11,9 @@ import argparse
 import glob
 from pathlib import Path
 
+from nodeflow_capture.stereo.chessboard import calibrate_pairs
+
 from nodeflow.errors import EXIT_OK, UserError
-from nodes.stereo.chessboard import calibrate_pairs
 
 
 def register(sub: argparse._SubParsersAction) -> None:

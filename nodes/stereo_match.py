@@ -1,6 +1,6 @@
 """StereoMatch: the left view's mesh found in the right view, along the epipolar lines (SPEC §3).
 
-See :func:`nodes.stereo.match.match_points`. Runs on the first frame and
+See :func:`nodeflow_capture.stereo.match.match_points`. Runs on the first frame and
 whenever a new left mesh arrives (the left view re-detected the face and
 re-posed its mesh), so the right view's tracker restarts from the new match;
 frames of another size than the calibration's are an error.
@@ -18,13 +18,13 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.calibrated import Calibrated
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.stereo.match import match_points
+from nodeflow_capture.types import CONFIDENCE, FRAME, MESH, POINTS, Frame, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.ports import Input, Output
-from nodes.calibrated import Calibrated
-from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.match import match_points
-from nodes.types import CONFIDENCE, FRAME, MESH, POINTS, Frame, Mesh
 
 
 class StereoMatch(Calibrated):

@@ -2,7 +2,7 @@
 
 The photo is scaled so the face is ``face_height`` px tall (brows to chin) and
 centred on a ``width`` x ``height`` canvas; frame ``t`` shows it deformed by a
-:class:`~nodes.face_motion.FaceMotion` (mouth opening, smile, brow raise,
+:class:`~nodeflow_capture.face_motion.FaceMotion` (mouth opening, smile, brow raise,
 blink squeeze, small head motion), with a slow brightness change and
 Gaussian noise, quantised to 8 bits like a real video. The true position in
 frame ``t`` of any frame-0 point comes with every frame (``truth``).
@@ -28,16 +28,16 @@ from typing import Any
 import cv2
 import numpy as np
 import scipy.sparse as sp
+from nodeflow_capture.face_images import COFFEE, load_face, place_face, shipped_image
+from nodeflow_capture.face_motion import FaceMotion
+from nodeflow_capture.occluder import HandOccluder
+from nodeflow_capture.types import FRAME, Frame
 from pydantic import BaseModel, ConfigDict, Field
 from scipy import ndimage
 
 from nodeflow.cache import file_token
 from nodeflow.node import Source
 from nodeflow.ports import Array, Output, Value
-from nodes.face_images import COFFEE, load_face, place_face, shipped_image
-from nodes.face_motion import FaceMotion
-from nodes.occluder import HandOccluder
-from nodes.types import FRAME, Frame
 
 GRID_STEP = 4
 

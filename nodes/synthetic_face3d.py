@@ -1,8 +1,8 @@
 """SyntheticFace3D: one camera's view of a textured 3D face with exact per-vertex truth and visibility.
 
-The harder ground truth the 2D warps of :class:`~nodes.synthetic_face.SyntheticFace`
+The harder ground truth the 2D warps of :class:`~nodeflow_capture.synthetic_face.SyntheticFace`
 cannot give (SPEC, "what is ours to add"): the face of
-:mod:`nodes.stereo.synthetic` (the generated head or the Surrey Face Model,
+:mod:`nodeflow_capture.stereo.synthetic` (the generated head or the Surrey Face Model,
 textured with a photo) turns in 3D — up to ``yaw_deg`` and ``pitch_deg``,
 so the far cheek and the sides of the nose hide themselves — while it
 changes expression; optionally a textured hand crosses the mouth and a cheek
@@ -27,15 +27,11 @@ from typing import Any
 
 import cv2
 import numpy as np
-from pydantic import Field
-
-from nodeflow.node import Source
-from nodeflow.ports import Array, Output, Value
-from nodes.face_images import load_face
-from nodes.geometry import project
-from nodes.occluder import HandOccluder
-from nodes.stereo.render import Fragments
-from nodes.stereo.synthetic import (
+from nodeflow_capture.face_images import load_face
+from nodeflow_capture.geometry import project
+from nodeflow_capture.occluder import HandOccluder
+from nodeflow_capture.stereo.render import Fragments
+from nodeflow_capture.stereo.synthetic import (
     SceneParams,
     StereoScene,
     StereoTruth,
@@ -44,7 +40,11 @@ from nodes.stereo.synthetic import (
     rig_calibration,
     surrey_face,
 )
-from nodes.types import FRAME, Frame
+from nodeflow_capture.types import FRAME, Frame
+from pydantic import Field
+
+from nodeflow.node import Source
+from nodeflow.ports import Array, Output, Value
 
 
 @dataclass(frozen=True)

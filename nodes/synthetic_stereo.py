@@ -1,6 +1,6 @@
 """SyntheticStereo: a stereo clip with exact 3D ground truth — a textured face, two calibrated cameras.
 
-See :mod:`nodes.stereo.synthetic`. Defaults follow the accuracy target's
+See :mod:`nodeflow_capture.stereo.synthetic`. Defaults follow the accuracy target's
 rig: 640x480, focal length 800 px, the face 600 mm away, an 80 mm baseline.
 The face is the generated stylised head (``model: default``) or the Surrey
 Face Model (``model: PATH/sfm_3448.npz``), textured with a face photo
@@ -22,14 +22,10 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
-from pydantic import Field
-
-from nodeflow.node import Source
-from nodeflow.ports import Array, Output, Value
-from nodes.face_images import load_face
-from nodes.geometry import project
-from nodes.stereo.port_types import CALIBRATION
-from nodes.stereo.synthetic import (
+from nodeflow_capture.face_images import load_face
+from nodeflow_capture.geometry import project
+from nodeflow_capture.stereo.port_types import CALIBRATION
+from nodeflow_capture.stereo.synthetic import (
     SceneParams,
     StereoMotion,
     StereoScene,
@@ -38,7 +34,11 @@ from nodes.stereo.synthetic import (
     rig_calibration,
     surrey_face,
 )
-from nodes.types import FRAME, Frame
+from nodeflow_capture.types import FRAME, Frame
+from pydantic import Field
+
+from nodeflow.node import Source
+from nodeflow.ports import Array, Output, Value
 
 
 class SyntheticStereo(Source):

@@ -11,11 +11,11 @@ import argparse
 from pathlib import Path
 
 import cv2
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.preview import preview_2d, preview_3d
+from nodeflow_capture.retarget.targets import load_target2d, load_target3d
 
 from nodeflow.errors import EXIT_OK, UserError
-from nodes.markup import load_markup
-from nodes.retarget.preview import preview_2d, preview_3d
-from nodes.retarget.targets import load_target2d, load_target3d
 
 
 def register(sub: argparse._SubParsersAction) -> None:

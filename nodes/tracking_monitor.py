@@ -41,13 +41,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.folds import folded
+from nodeflow_capture.geometry import median_distance, rms_radius, signed_areas
+from nodeflow_capture.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
-from nodes.capture.folds import folded
-from nodes.geometry import median_distance, rms_radius, signed_areas
-from nodes.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
 
 
 class TrackingMonitor(Node):

@@ -1,6 +1,6 @@
 """Triangulate: every vertex every frame in 3D from both views and the calibration (SPEC §3).
 
-See :func:`nodes.stereo.triangulate.triangulate`: linear triangulation, then
+See :func:`nodeflow_capture.stereo.triangulate.triangulate`: linear triangulation, then
 Gauss–Newton on the reprojection error; the per-vertex reprojection error is
 the confidence; points in the left camera frame, mm.
 
@@ -16,14 +16,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.calibrated import Calibrated
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.stereo.triangulate import triangulate
+from nodeflow_capture.types import CONFIDENCE, VERTICES, VERTICES3D
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.errors import UserError
 from nodeflow.ports import Input, Output
-from nodes.calibrated import Calibrated
-from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.triangulate import triangulate
-from nodes.types import CONFIDENCE, VERTICES, VERTICES3D
 
 
 class Triangulate(Calibrated):

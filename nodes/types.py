@@ -1,7 +1,7 @@
 """Packet types shared by the face-capture nodes: frames, meshes and array aliases.
 
 Types that belong to one library are declared there: targets and rigs in
-:mod:`nodes.retarget.port_types`, calibrations in :mod:`nodes.stereo.port_types`.
+:mod:`nodeflow_capture.retarget.port_types`, calibrations in :mod:`nodeflow_capture.stereo.port_types`.
 """
 
 from __future__ import annotations

@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-from nodes.shared_data import shared_data_dir
+from nodeflow_capture.shared_data import shared_data_dir
 
 
 @pytest.fixture(scope="session")

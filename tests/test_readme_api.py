@@ -31,9 +31,9 @@ def test_the_readme_python_api_example_runs_and_writes_nothing(shared_data, tmp_
 def test_frames_from_an_array_capture_as_the_video_file_does(shared_data):
     import cv2
     import numpy as np
+    from nodeflow_capture.types import frames
 
     import nodeflow
-    from nodes.types import frames
 
     clip = shared_data / "video" / "single_face.mp4"
     reader = cv2.VideoCapture(str(clip))

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from viewer.scene import Scene
+from nodeflow_viewer.scene import Scene
 
 
 class Player:

@@ -13,12 +13,13 @@ import argparse
 import os
 from pathlib import Path
 
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.video import CODEC_DESCRIPTION, VideoFile
+from nodeflow_capture.pyvista_backend import has_display, pyvista
+from nodeflow_viewer.run_data import load_run
+
 from nodeflow.errors import EXIT_OK, UserError
 from nodeflow.outdir import PARTIAL_PREFIX
-from nodes.errors import InputError
-from nodes.io.video import CODEC_DESCRIPTION, VideoFile
-from nodes.pyvista_backend import has_display, pyvista
-from viewer.run_data import load_run
 
 SCALARS = ("error", "confidence", "visibility", "displacement", "reprojection")
 
@@ -55,7 +56,7 @@ def _panel_size(text: str) -> tuple[int, int]:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from viewer.scene import Scene
+    from nodeflow_viewer.scene import Scene
 
     headless = args.screenshot is not None or args.movie is not None
     if not headless and not has_display():
@@ -84,7 +85,7 @@ def _view(args: argparse.Namespace) -> int:
             _movie(scene, args.movie, args.fps or run.fps, args.codec)
             print(f"wrote {args.movie}")
         if not headless:
-            from viewer.app import run_interactive
+            from nodeflow_viewer.app import run_interactive
 
             scene.show(args.frame)
             run_interactive(scene, args.fps or run.fps)

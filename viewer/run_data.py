@@ -20,9 +20,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from nodes.errors import InputError
-from nodes.io.run_folder import (
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.run_folder import (
     CAPTURE_NPZ,
     CARTOON_MP4,
     MANIFEST_JSON,
@@ -31,7 +30,7 @@ from nodes.io.run_folder import (
     SOURCE_MP4,
     TARGET3D_NPZ,
 )
-from nodes.io.run_folder import CaptureKeys as K
+from nodeflow_capture.io.run_folder import CaptureKeys as K
 
 KNOWN = (CAPTURE_NPZ, RETARGET_NPZ, TARGET3D_NPZ)
 
@@ -182,7 +181,7 @@ def load_run(folder: str | Path) -> RunData:
 
     Raises
     ------
-    nodes.errors.InputError
+    nodeflow_capture.errors.InputError
         When the folder does not exist, holds none of the run files, or its
         files disagree on the number of frames.
     """

@@ -15,11 +15,10 @@ from typing import Any
 
 import cv2
 import numpy as np
-
-from nodes.errors import InputError
-from nodes.io.run_folder import CaptureKeys as K
-from nodes.pyvista_backend import add_face, polydata
-from viewer.run_data import RunData
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.run_folder import CaptureKeys as K
+from nodeflow_capture.pyvista_backend import add_face, polydata
+from nodeflow_viewer.run_data import RunData
 
 EDGE, POINTS = (0.25, 0.85, 0.3), (0.9, 0.15, 0.15)
 COLOURMAPS = {"error": "plasma", "reprojection": "plasma", "displacement": "viridis", "confidence": "RdYlGn",
@@ -267,7 +266,7 @@ class Scene:
     Parameters
     ----------
     pv : module
-        pyvista (from :func:`nodes.pyvista_backend.pyvista`).
+        pyvista (from :func:`nodeflow_capture.pyvista_backend.pyvista`).
     run : RunData
     off_screen : bool
     scalars : str or None

@@ -12,9 +12,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from nodes.errors import InputError
-from nodes.io.landmarks import read_pts
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.landmarks import read_pts
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 

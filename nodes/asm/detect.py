@@ -14,9 +14,8 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
-from nodes.asm.layout import ibug68
-from nodes.errors import InputError
+from nodeflow_capture.asm.layout import ibug68
+from nodeflow_capture.errors import InputError
 
 CASCADES = {"frontal": "haarcascade_frontalface_default.xml",
             "frontal_alt2": "haarcascade_frontalface_alt2.xml",

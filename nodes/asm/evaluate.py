@@ -16,13 +16,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.asm.dataset import Face, detection_matches
+from nodeflow_capture.asm.detect import FaceDetector
+from nodeflow_capture.asm.fit import best_fit, start_shape
+from nodeflow_capture.asm.layout import ibug68
+from nodeflow_capture.asm.model_file import ASMModel
 from tqdm import tqdm
-
-from nodes.asm.dataset import Face, detection_matches
-from nodes.asm.detect import FaceDetector
-from nodes.asm.fit import best_fit, start_shape
-from nodes.asm.layout import ibug68
-from nodes.asm.model_file import ASMModel
 
 THRESHOLD = 0.08
 

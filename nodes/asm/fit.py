@@ -14,15 +14,14 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
-from nodes.asm.detect import Detection
-from nodes.asm.face_frame import FaceFrame, face_frame
-from nodes.asm.layout import ibug68
-from nodes.asm.model_file import ASMModel
-from nodes.asm.patches import gradient_patches, patch_costs, sample_grids, search_patches
-from nodes.asm.profiles import search_offsets, subpixel_argmin
-from nodes.asm.regression import apply_stage
-from nodes.asm.shape_model import Similarity
+from nodeflow_capture.asm.detect import Detection
+from nodeflow_capture.asm.face_frame import FaceFrame, face_frame
+from nodeflow_capture.asm.layout import ibug68
+from nodeflow_capture.asm.model_file import ASMModel
+from nodeflow_capture.asm.patches import gradient_patches, patch_costs, sample_grids, search_patches
+from nodeflow_capture.asm.profiles import search_offsets, subpixel_argmin
+from nodeflow_capture.asm.regression import apply_stage
+from nodeflow_capture.asm.shape_model import Similarity
 
 
 @dataclass(frozen=True)

@@ -14,10 +14,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-
-from nodes.asm.regression import Stage
-from nodes.asm.shape_model import ShapeModel
-from nodes.errors import InputError
+from nodeflow_capture.asm.regression import Stage
+from nodeflow_capture.asm.shape_model import ShapeModel
+from nodeflow_capture.errors import InputError
 
 FORMAT = "nodeflow-asm"
 FORMAT_VERSION = 2
@@ -106,14 +105,14 @@ class ASMModel:
     profile_mean : (L, N, P) float
     profile_inv_cov : (L, N, P, P) float
     patch_model : dict
-        The finest level's 2D patch model (:func:`nodes.asm.patches.train_patch_model`).
+        The finest level's 2D patch model (:func:`nodeflow_capture.asm.patches.train_patch_model`).
     box_shapes : dict of str to (N, 2)
         Mean shape in each detector kind's box (origin at its corner, unit = its width).
     settings : SearchSettings
     meta : dict
         Provenance: data folder, counts, validation names, variance kept, score statistics.
     stages : list of Stage
-        Regression stages (:mod:`nodes.asm.regression`), run before the profile search.
+        Regression stages (:mod:`nodeflow_capture.asm.regression`), run before the profile search.
     basis : (2N, C) float
         Their correction basis.
     """

@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.asm.profiles import parabola_shift
+from nodeflow_capture.asm.profiles import parabola_shift
 
 
 def sample_grids(image: np.ndarray, points: np.ndarray, angle: float, half: int) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Shape-constrained cascaded regression: the coarse part of the search.
 
-Each stage reads HOG descriptors (:mod:`nodes.asm.hog`) at the current
+Each stage reads HOG descriptors (:mod:`nodeflow_capture.asm.hog`) at the current
 landmarks, on one pyramid level with one cell size, and predicts by a linear
 (ridge) map the correction of the shape in the model frame, expressed in the
 shape model's own basis (the four similarity motions of the mean and the PCA
@@ -19,10 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from nodes.asm.face_frame import FaceFrame
-from nodes.asm.hog import landmark_hog
-from nodes.asm.shape_model import ShapeModel, Similarity
+from nodeflow_capture.asm.face_frame import FaceFrame
+from nodeflow_capture.asm.hog import landmark_hog
+from nodeflow_capture.asm.shape_model import ShapeModel, Similarity
 
 
 @dataclass(frozen=True)

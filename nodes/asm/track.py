@@ -15,10 +15,9 @@ on every frame at a sixth of the cost.
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.asm.fit import FitResult, fit_asm
-from nodes.asm.model_file import ASMModel
-from nodes.asm.shape_model import align_similarity
+from nodeflow_capture.asm.fit import FitResult, fit_asm
+from nodeflow_capture.asm.model_file import ASMModel
+from nodeflow_capture.asm.shape_model import align_similarity
 
 
 def posed_start(model: ASMModel, points: np.ndarray, selection: np.ndarray) -> np.ndarray:

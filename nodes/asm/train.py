@@ -14,19 +14,18 @@ import time
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.asm.dataset import detection_matches, find_faces, mirror_face, split
+from nodeflow_capture.asm.detect import FaceDetector
+from nodeflow_capture.asm.face_frame import face_frame
+from nodeflow_capture.asm.fit import start_shape
+from nodeflow_capture.asm.layout import ibug68
+from nodeflow_capture.asm.model_file import ASMModel, SearchSettings
+from nodeflow_capture.asm.patches import gradient_patches, sample_grids, train_patch_model
+from nodeflow_capture.asm.profiles import profiles_at, train_profile_model
+from nodeflow_capture.asm.regression import apply_stage, correction_basis, train_stage
+from nodeflow_capture.asm.shape_model import ShapeModel, align_similarity
+from nodeflow_capture.errors import InputError
 from tqdm import tqdm
-
-from nodes.asm.dataset import detection_matches, find_faces, mirror_face, split
-from nodes.asm.detect import FaceDetector
-from nodes.asm.face_frame import face_frame
-from nodes.asm.fit import start_shape
-from nodes.asm.layout import ibug68
-from nodes.asm.model_file import ASMModel, SearchSettings
-from nodes.asm.patches import gradient_patches, sample_grids, train_patch_model
-from nodes.asm.profiles import profiles_at, train_profile_model
-from nodes.asm.regression import apply_stage, correction_basis, train_stage
-from nodes.asm.shape_model import ShapeModel, align_similarity
-from nodes.errors import InputError
 
 
 def pose_vector(shape_model: ShapeModel, points: np.ndarray) -> np.ndarray:

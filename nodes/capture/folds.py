@@ -11,8 +11,7 @@ constraint of the mesh tracker.
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.geometry import signed_areas
+from nodeflow_capture.geometry import signed_areas
 
 
 def folded(vertices: np.ndarray, triangles: np.ndarray, reference_areas: np.ndarray,

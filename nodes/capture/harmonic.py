@@ -10,9 +10,8 @@ from __future__ import annotations
 import igl
 import numpy as np
 import scipy.sparse as sp
+from nodeflow_capture.types import Mesh
 from scipy.sparse.linalg import splu
-
-from nodes.types import Mesh
 
 
 def laplace_beltrami(vertices: np.ndarray, triangles: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:

@@ -15,8 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from nodes.capture.photometric import Reference
+from nodeflow_capture.capture.photometric import Reference
 
 
 def normalised_shape(points: np.ndarray) -> np.ndarray:

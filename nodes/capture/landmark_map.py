@@ -12,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from nodes.capture.raster import barycentric
-from nodes.geometry import rms_radius
+from nodeflow_capture.capture.raster import barycentric
+from nodeflow_capture.geometry import rms_radius
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+from nodeflow_capture.types import Frame
 from pydantic import BaseModel, ConfigDict, Field
-
-from nodes.types import Frame
 
 
 class LKParams(BaseModel):

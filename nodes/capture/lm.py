@@ -11,11 +11,9 @@ from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
-
-from nodes.capture.folds import folded, limit_step
-from nodes.capture.mesh_model import MeshModel
-from nodes.capture.photometric import (
+from nodeflow_capture.capture.folds import folded, limit_step
+from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.photometric import (
     DATA_TERMS,
     DataTerm,
     Reference,
@@ -24,8 +22,9 @@ from nodes.capture.photometric import (
     frame_stack,
     residual_scale,
 )
-from nodes.geometry import rms_radius
-from nodes.types import Frame
+from nodeflow_capture.geometry import rms_radius
+from nodeflow_capture.types import Frame
+from pydantic import BaseModel, ConfigDict, Field
 
 
 class LMParams(BaseModel):
@@ -135,7 +134,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     the gain and bias fit. ``term`` and ``smoothness`` (the bound form and its
     trace, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
     once by the caller; by default looked up from ``params``. Every
-    step is limited (:func:`~nodes.capture.folds.limit_step`) so that no
+    step is limited (:func:`~nodeflow_capture.capture.folds.limit_step`) so that no
     triangle shrinks below ``min_area_ratio`` of its reference area: a start
     that folds is replaced by the step towards it from ``x_prev``, so a
     fold-free mesh stays fold-free.

@@ -11,12 +11,11 @@ from collections.abc import Callable
 
 import numpy as np
 import scipy.sparse as sp
+from nodeflow_capture.capture.harmonic import laplace_beltrami
+from nodeflow_capture.geometry import signed_areas
+from nodeflow_capture.types import Mesh
 from scipy.linalg import solveh_banded
 from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-from nodes.capture.harmonic import laplace_beltrami
-from nodes.geometry import signed_areas
-from nodes.types import Mesh
 
 
 class MeshModel:

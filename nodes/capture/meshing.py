@@ -11,12 +11,11 @@ from typing import Any
 
 import numpy as np
 import triangle
-
-from nodes.capture.harmonic import HarmonicSolver
-from nodes.errors import InputError
-from nodes.geometry import signed_areas
-from nodes.markup import Markup
-from nodes.types import Mesh
+from nodeflow_capture.capture.harmonic import HarmonicSolver
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.geometry import signed_areas
+from nodeflow_capture.markup import Markup
+from nodeflow_capture.types import Mesh
 
 
 class MeshingError(InputError):

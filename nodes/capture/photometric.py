@@ -16,10 +16,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import scipy.sparse as sp
-
-from nodes.capture.mesh_model import MeshModel
-from nodes.capture.raster import PixelTable, pixel_table, sample_bilinear
-from nodes.types import Frame
+from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.raster import PixelTable, pixel_table, sample_bilinear
+from nodeflow_capture.types import Frame
 
 _PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
 _PAIR_INDEX = np.array([[_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])

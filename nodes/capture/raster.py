@@ -13,8 +13,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import scipy.sparse as sp
-
-from nodes.geometry import cross2
+from nodeflow_capture.geometry import cross2
 
 
 @dataclass

@@ -18,9 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from nodes.errors import InputError
-from nodes.markup import Markup
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.markup import Markup
 
 TRACKERS = ("dlib", "mediapipe")
 

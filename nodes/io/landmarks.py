@@ -7,8 +7,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from nodes.errors import InputError
+from nodeflow_capture.errors import InputError
 
 
 def read_pts(path: Path) -> np.ndarray:
@@ -76,7 +75,7 @@ def read_landmarks(path: str | Path) -> np.ndarray:
 
     Raises
     ------
-    nodes.errors.InputError
+    nodeflow_capture.errors.InputError
         For a missing file, an unknown extension, malformed content or NaNs.
     """
     path = Path(path)

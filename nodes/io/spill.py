@@ -9,8 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from nodes.io.run_folder import FrameKeys
+from nodeflow_capture.io.run_folder import FrameKeys
 
 CHUNK_ROWS = 256
 

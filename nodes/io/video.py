@@ -18,9 +18,9 @@ from typing import Literal
 
 import cv2
 import numpy as np
+from nodeflow_capture.errors import InputError
 
 from nodeflow.node import RunContext
-from nodes.errors import InputError
 
 Codec = Literal["h264", "vp9", "mp4v"]
 ENCODERS = {"h264": "libx264", "vp9": "libvpx-vp9"}

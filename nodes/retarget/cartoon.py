@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.asm.layout import ibug68
-from nodes.asm.model_file import ASMModel
+from nodeflow_capture.asm.layout import ibug68
+from nodeflow_capture.asm.model_file import ASMModel
 
 SKIN, BLUSH, HAIR = (170, 200, 250), (150, 160, 245), (40, 50, 70)
 INK, WHITE, IRIS, LIPS, MOUTH = (40, 40, 60), (250, 250, 250), (120, 80, 30), (80, 70, 200), (50, 40, 90)

@@ -12,8 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pygltflib as gl
-
-from nodes.errors import InputError
+from nodeflow_capture.errors import InputError
 
 
 class _Buffer:

@@ -1,6 +1,6 @@
 """The default 3D target: a stylised face (the front of a head) generated with exact landmarks.
 
-The 68 iBUG landmarks are the cartoon's (:func:`nodes.retarget.cartoon.cartoon_landmarks`,
+The 68 iBUG landmarks are the cartoon's (:func:`nodeflow_capture.retarget.cartoon.cartoon_landmarks`,
 the shape model's mean face made symmetric and upright, eyes a little enlarged)
 in millimetres, y up. Shewchuk's Triangle meshes the face region (the jaw
 line closed by a forehead arc) with the 68 landmarks as its first 68
@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import triangle
 from matplotlib.path import Path as PolygonPath
-
-from nodes.retarget.cartoon import cartoon_landmarks
+from nodeflow_capture.retarget.cartoon import cartoon_landmarks
 
 SKIN, LIPS, WHITE, IRIS, PUPIL, BROW, BLUSH = ((236, 196, 170), (196, 84, 92), (248, 248, 248),
                                              (60, 110, 150), (25, 25, 35), (70, 50, 40), (240, 160, 160))

@@ -16,13 +16,12 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.geometry import project_with_jacobian
-from nodes.markup import load_markup
-from nodes.retarget.rbf import MultiquadricRBF
-from nodes.retarget.similarity import fit_similarity
-from nodes.retarget.surface import project_front
-from nodes.retarget.targets import load_target3d
+from nodeflow_capture.geometry import project_with_jacobian
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.rbf import MultiquadricRBF
+from nodeflow_capture.retarget.similarity import fit_similarity
+from nodeflow_capture.retarget.surface import project_front
+from nodeflow_capture.retarget.targets import load_target3d
 
 EYE_CORNERS = (19, 25)
 

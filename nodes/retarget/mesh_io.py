@@ -16,8 +16,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-
-from nodes.errors import InputError
+from nodeflow_capture.errors import InputError
 
 
 def read_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:

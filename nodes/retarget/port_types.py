@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from nodeflow_capture.retarget.rig import Rig
+from nodeflow_capture.retarget.targets import Target2D, Target3D
+
 from nodeflow.ports import Array, Value
-from nodes.retarget.rig import Rig
-from nodes.retarget.targets import Target2D, Target3D
 
 TARGET2D = Value(Target2D)
 TARGET3D = Value(Target3D)

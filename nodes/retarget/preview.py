@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.retarget.targets import Target2D, Target3D
+from nodeflow_capture.retarget.targets import Target2D, Target3D
 
 
 def _numbered(image: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -26,7 +25,7 @@ def preview_2d(target: Target2D) -> np.ndarray:
 
 def preview_3d(target: Target3D, size: int = 640) -> np.ndarray:
     """(size, size, 3) BGR: the mesh seen from the front, its markup points numbered."""
-    from nodes.pyvista_backend import add_face, polydata, pyvista
+    from nodeflow_capture.pyvista_backend import add_face, polydata, pyvista
 
     plotter = pyvista(True).Plotter(off_screen=True, window_size=[size, size])
     plotter.set_background("white")

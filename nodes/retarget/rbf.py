@@ -14,9 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from nodeflow_capture.errors import InputError
 from scipy.spatial import cKDTree
-
-from nodes.errors import InputError
 
 
 def centre_widths(centres: np.ndarray) -> np.ndarray:
@@ -54,7 +53,7 @@ class MultiquadricRBF:
 
         Raises
         ------
-        nodes.errors.InputError
+        nodeflow_capture.errors.InputError
             For mismatched shapes, non-finite values, repeated centres or too
             few centres for the affine term.
         """

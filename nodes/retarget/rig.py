@@ -23,14 +23,19 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.retarget import similarity
+from nodeflow_capture.retarget.head_pose import HeadPose
+from nodeflow_capture.retarget.rbf import MultiquadricRBF, displacement_scale
+from nodeflow_capture.retarget.surface import (
+    SurfacePoints,
+    barycentric,
+    closest_points,
+    project_front,
+    surface_normals,
+)
+from nodeflow_capture.retarget.targets import Target2D, Target3D
 from scipy.spatial import Delaunay as ScipyDelaunay
-
-from nodes.errors import InputError
-from nodes.retarget import similarity
-from nodes.retarget.head_pose import HeadPose
-from nodes.retarget.rbf import MultiquadricRBF, displacement_scale
-from nodes.retarget.surface import SurfacePoints, barycentric, closest_points, project_front, surface_normals
-from nodes.retarget.targets import Target2D, Target3D
 
 Correspondence = Literal["features", "vertices"]
 DisplacementMode = Literal["edge_ratio", "local"]

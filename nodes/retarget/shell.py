@@ -21,10 +21,9 @@ import igl
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.retarget.surface import SurfacePoints
 from scipy.linalg import qr
-
-from nodes.errors import InputError
-from nodes.retarget.surface import SurfacePoints
 
 
 def shell_energy_matrix(vertices: np.ndarray, triangles: np.ndarray, stretch: float,

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 import igl
 import numpy as np
 import scipy.sparse as sp
-
-from nodes.errors import InputError
+from nodeflow_capture.errors import InputError
 
 
 @dataclass(frozen=True)

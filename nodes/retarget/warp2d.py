@@ -4,7 +4,7 @@ Each output pixel inside a displaced triangle takes the colour of the point
 with the same barycentric coordinates in the rest triangle (bilinear
 interpolation, ``cv2.remap``); pixels outside the mesh keep the image. Per
 frame: the displaced triangles are rasterised into a triangle-id image
-(:func:`nodes.capture.raster.triangle_labels`, only over the mesh's bounding box), the inverse
+(:func:`nodeflow_capture.capture.raster.triangle_labels`, only over the mesh's bounding box), the inverse
 affine maps of all triangles are solved together, each pixel looks up its
 triangle's map (pixels outside the mesh an identity), and one remap does the rest.
 """
@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.capture.raster import triangle_labels
-from nodes.errors import InputError
+from nodeflow_capture.capture.raster import triangle_labels
+from nodeflow_capture.errors import InputError
 
 
 def inverse_affines(displaced: np.ndarray, rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:

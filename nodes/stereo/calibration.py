@@ -14,8 +14,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from nodes.errors import InputError
+from nodeflow_capture.errors import InputError
 
 
 @dataclass(frozen=True)

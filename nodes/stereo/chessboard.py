@@ -15,9 +15,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from nodes.errors import InputError
-from nodes.stereo.calibration import StereoCalibration
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.stereo.calibration import StereoCalibration
 
 
 def board_points(pattern: tuple[int, int], square_mm: float) -> np.ndarray:

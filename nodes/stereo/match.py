@@ -25,9 +25,8 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
-from nodes.capture.raster import sample_bilinear, triangle_labels
-from nodes.stereo.calibration import StereoCalibration
+from nodeflow_capture.capture.raster import sample_bilinear, triangle_labels
+from nodeflow_capture.stereo.calibration import StereoCalibration
 
 
 @dataclass(frozen=True)

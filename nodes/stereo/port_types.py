@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
+from nodeflow_capture.stereo.calibration import StereoCalibration
+
 from nodeflow.ports import Value
-from nodes.stereo.calibration import StereoCalibration
 
 CALIBRATION = Value(StereoCalibration)

@@ -3,7 +3,7 @@
 Used by SyntheticStereo, whose ground truth must agree with its pictures:
 vertices in the camera frame (mm, x right, y down, z forward) are projected
 by K; the front-facing triangles are drawn far to near into a triangle-id
-image (:func:`nodes.capture.raster.triangle_labels`); each covered pixel
+image (:func:`nodeflow_capture.capture.raster.triangle_labels`); each covered pixel
 gets perspective-correct barycentric coordinates in its triangle, hence
 texture coordinates, and one bilinear ``cv2.remap`` of the texture colours
 it. Pixels that no triangle covers show the background.
@@ -15,10 +15,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
-from nodes.capture.raster import barycentric, triangle_labels
-from nodes.errors import InputError
-from nodes.geometry import project
+from nodeflow_capture.capture.raster import barycentric, triangle_labels
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.geometry import project
 
 
 def perspective_weights(screen: np.ndarray, depths: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ through the 68 landmarks (an RBF from the model's landmark positions to the
 photo's), so the surface has real skin texture to track. Each frame the
 expression weights and the head pose change smoothly; the two cameras (same
 intrinsics, the right one ``baseline`` mm to the right) photograph it with
-:mod:`nodes.stereo.render`, in front of a textured background plane, with
+:mod:`nodeflow_capture.stereo.render`, in front of a textured background plane, with
 different gains, a slow exposure drift and noise. The true 3D position of
 every surface point, every frame, is known exactly.
 """
@@ -21,16 +21,15 @@ from functools import cached_property
 import cv2
 import numpy as np
 import triangle
+from nodeflow_capture.capture.raster import barycentric
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.geometry import project
+from nodeflow_capture.retarget.head3d import stylised_head
+from nodeflow_capture.retarget.rbf import MultiquadricRBF
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.stereo.render import Fragments, perspective_weights, rasterise, shade
 from pydantic import BaseModel, ConfigDict, Field
 from scipy.spatial.transform import Rotation
-
-from nodes.capture.raster import barycentric
-from nodes.errors import InputError
-from nodes.geometry import project
-from nodes.retarget.head3d import stylised_head
-from nodes.retarget.rbf import MultiquadricRBF
-from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.render import Fragments, perspective_weights, rasterise, shade
 
 
 class SceneParams(BaseModel):

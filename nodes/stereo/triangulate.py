@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.geometry import project_with_jacobian
-from nodes.stereo.calibration import StereoCalibration
+from nodeflow_capture.geometry import project_with_jacobian
+from nodeflow_capture.stereo.calibration import StereoCalibration
 
 
 def triangulate(

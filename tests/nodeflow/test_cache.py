@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from nodeflow_capture.feature_vertices import FeatureVertices
+from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
+
 from nodeflow import cache
-from nodes.feature_vertices import FeatureVertices
-from nodes.lm_mesh_tracker import LMMeshTracker
 
 
 def _fresh() -> None:
@@ -16,10 +17,12 @@ def _fresh() -> None:
 
 
 def test_closure_follows_imports_of_helpers():
-    names = {name for name, _ in cache.module_closure("nodes.lm_mesh_tracker")}
-    assert {"nodes.capture.lm", "nodes.capture.photometric", "nodes.capture.raster",
-            "nodes.capture.harmonic", "nodes.types"} <= names
-    assert not any(n.startswith(("nodes.asm", "nodes.retarget", "nodes.stereo")) for n in names)
+    names = {name for name, _ in cache.module_closure("nodeflow_capture.lm_mesh_tracker")}
+    capture = "nodeflow_capture.capture"
+    assert {f"{capture}.lm", f"{capture}.photometric", f"{capture}.raster", f"{capture}.harmonic",
+            "nodeflow_capture.types"} <= names
+    forbidden = tuple(f"nodeflow_capture.{lib}" for lib in ("asm", "retarget", "stereo"))
+    assert not any(n.startswith(forbidden) for n in names)
 
 
 def test_editing_a_helper_changes_the_key_of_the_nodes_that_use_it(monkeypatch):

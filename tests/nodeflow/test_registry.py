@@ -53,3 +53,18 @@ def test_two_classes_with_one_name_are_refused():
 
     with pytest.raises(RegistryError, match="defined twice"):
         reg.register(Counter)
+
+
+def test_a_stray_nodes_py_in_the_working_folder_does_not_hide_the_node_types(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "nodes.py").write_text("raise RuntimeError('a user module called nodes')\n")
+    (tmp_path / "viewer.py").write_text("raise RuntimeError('and one called viewer')\n")
+    code = ("import nodeflow; from nodeflow import REGISTRY; "
+            "print(len(REGISTRY.names()), 'LMMeshTracker' in REGISTRY, REGISTRY.plugin_errors)")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                          check=True)
+    reference = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout == reference.stdout and done.stdout.split()[1:3] == ["True", "[]"], done.stdout
+    assert "warning" not in done.stderr

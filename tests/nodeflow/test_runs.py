@@ -146,7 +146,7 @@ def test_a_video_cut_short_by_a_file_size_limit_is_an_error_naming_it(tmp_path):
 import numpy as np
 from pathlib import Path
 from nodeflow.node import RunContext
-from nodes.io.video import FrameWriter
+from nodeflow_capture.io.video import FrameWriter
 run = RunContext(Path({str(tmp_path / 'out')!r}))
 writer = FrameWriter(run, "clip.mp4")
 rng = np.random.default_rng(0)

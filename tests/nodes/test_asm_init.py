@@ -7,11 +7,11 @@ import json
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.asm_init import ASMInit, NoFaceError
+from nodeflow_capture.face_images import ASTRONAUT, shipped_image
+from nodeflow_capture.types import Frame
 
 from nodeflow.errors import UserError
-from nodes.asm_init import ASMInit, NoFaceError
-from nodes.face_images import ASTRONAUT, shipped_image
-from nodes.types import Frame
 
 
 def _node(**params) -> ASMInit:
@@ -75,7 +75,7 @@ def test_the_batch_cache_key_follows_the_model_file(tmp_path):
     import os
     import shutil
 
-    from nodes.asm.model_file import DEFAULT_MODEL
+    from nodeflow_capture.asm.model_file import DEFAULT_MODEL
 
     copy = tmp_path / "model.npz"
     shutil.copy(DEFAULT_MODEL, copy)
@@ -86,4 +86,5 @@ def test_the_batch_cache_key_follows_the_model_file(tmp_path):
     assert str(copy) in before
     from nodeflow.cache import module_closure
 
-    assert "nodes.asm.fit" in dict(module_closure("nodes.asm_init"))  # the search code is in the key
+    # the search code is in the key
+    assert "nodeflow_capture.asm.fit" in dict(module_closure("nodeflow_capture.asm_init"))

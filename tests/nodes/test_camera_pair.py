@@ -5,9 +5,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.camera_pair import CameraPair
 
 from nodeflow.errors import UserError
-from nodes.camera_pair import CameraPair
 
 
 def _packets(**params):

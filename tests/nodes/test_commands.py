@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from nodeflow_capture.asm.model_file import ASMModel
 
 from nodeflow.cli import main
-from nodes.asm.model_file import ASMModel
 
 
 def test_train_then_eval_writes_a_model_a_report_and_a_curve(shared_data, tmp_path, capsys):
@@ -42,8 +42,7 @@ def test_eval_without_data_or_with_a_bad_model_is_a_clear_error(tmp_path, capsys
 
 def test_asm_train_needs_an_out_file_and_never_writes_over_the_shipped_model(tmp_path, capsys):
     import pytest
-
-    from nodes.asm.model_file import DEFAULT_MODEL
+    from nodeflow_capture.asm.model_file import DEFAULT_MODEL
 
     with pytest.raises(SystemExit):
         main(["asm", "train", "--data", str(tmp_path)])

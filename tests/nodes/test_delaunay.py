@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.capture.meshing import MeshingError, build_mesh, polygon_area
-from nodes.face_images import ASTRONAUT_LANDMARKS, load_face, place_face
-from nodes.geometry import signed_areas
-from nodes.markup import load_markup
+from nodeflow_capture.capture.meshing import MeshingError, build_mesh, polygon_area
+from nodeflow_capture.face_images import ASTRONAUT_LANDMARKS, load_face, place_face
+from nodeflow_capture.geometry import signed_areas
+from nodeflow_capture.markup import load_markup
 
 
 @pytest.fixture(scope="module")

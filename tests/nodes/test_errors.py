@@ -6,11 +6,11 @@ import ast
 from pathlib import Path
 
 import pytest
+from nodeflow_capture.capture.meshing import MeshingError
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.evaluation.reference import ReferenceFileError
 
 from nodeflow.errors import NodeFailed, is_message
-from nodes.capture.meshing import MeshingError
-from nodes.errors import InputError
-from nodes.evaluation.reference import ReferenceFileError
 
 ROOT = Path(__file__).resolve().parents[2]
 LIBRARIES = ["nodes/asm", "nodes/capture", "nodes/evaluation", "nodes/io", "nodes/retarget",

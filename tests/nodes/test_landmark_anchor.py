@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.asm.model_file import ASMModel
-from nodes.asm.track import fit_tracked
-from nodes.landmark_anchor import LandmarkAnchor
-from nodes.markup import load_markup
-from nodes.synthetic_face import SyntheticFace
+from nodeflow_capture.asm.model_file import ASMModel
+from nodeflow_capture.asm.track import fit_tracked
+from nodeflow_capture.landmark_anchor import LandmarkAnchor
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.synthetic_face import SyntheticFace
 
 
 @pytest.fixture(scope="module")

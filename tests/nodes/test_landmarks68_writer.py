@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from nodeflow_capture.io.landmarks import read_pts
+from nodeflow_capture.landmarks68_writer import OPENFACE_HEADER
 
 from nodeflow.graph import load_graph
 from nodeflow.node import RunContext
 from nodeflow.stream import StreamRunner
-from nodes.io.landmarks import read_pts
-from nodes.landmarks68_writer import OPENFACE_HEADER
 
 from .test_graphs import GRAPHS
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from nodes.capture.harmonic import HarmonicSolver, laplace_beltrami
-from nodes.capture.meshing import build_mesh
-from nodes.face_images import load_face, place_face
-from nodes.geometry import cross2, signed_areas
-from nodes.laplacian_init import LaplacianInit
-from nodes.markup import load_markup
+from nodeflow_capture.capture.harmonic import HarmonicSolver, laplace_beltrami
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.face_images import load_face, place_face
+from nodeflow_capture.geometry import cross2, signed_areas
+from nodeflow_capture.laplacian_init import LaplacianInit
+from nodeflow_capture.markup import load_markup
 
 BGR, LM = load_face("astronaut", None)
 _, LM = place_face(BGR, LM, 640, 480, 250)

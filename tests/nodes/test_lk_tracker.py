@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.lk_tracker import LKTracker
-from nodes.synthetic_face import SyntheticFace
-from nodes.types import Frame
+from nodeflow_capture.lk_tracker import LKTracker
+from nodeflow_capture.synthetic_face import SyntheticFace
+from nodeflow_capture.types import Frame
 
 
 def _shifted(bgr: np.ndarray, dx: float, dy: float) -> np.ndarray:
@@ -23,7 +22,7 @@ def test_known_subpixel_shift_is_recovered():
     frame1 = Frame(1, 1 / 30, _shifted(frame0.bgr, 1.3, -0.7))
     lk = LKTracker("lk")
     lk.open()
-    from nodes.markup import load_markup
+    from nodeflow_capture.markup import load_markup
 
     pts = load_markup("capture44").select(out["landmarks"])
     res = lk.process(1, frame=frame1, prev_frame=frame0, prev_points=pts)

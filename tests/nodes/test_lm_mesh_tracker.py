@@ -5,14 +5,13 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
-from nodes.capture.lm import LMParams
-from nodes.capture.mesh_model import MeshModel
-from nodes.capture.meshing import build_mesh
-from nodes.lm_mesh_tracker import LMMeshTracker
-from nodes.markup import load_markup
-from nodes.synthetic_face import SyntheticFace
-from nodes.types import Frame
+from nodeflow_capture.capture.lm import LMParams
+from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.synthetic_face import SyntheticFace
+from nodeflow_capture.types import Frame
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +87,7 @@ def test_eq4_gradient_matches_finite_differences(scene):
 
 
 def test_bilinear_sampling_is_exact_for_many_points():
-    from nodes.capture.raster import sample_bilinear
+    from nodeflow_capture.capture.raster import sample_bilinear
 
     rng = np.random.default_rng(4)
     img = rng.uniform(0, 255, (60, 80, 3)).astype(np.float32)

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.evaluation.histogram import drift
-from nodes.metrics import Metrics
-from nodes.types import Mesh
+from nodeflow_capture.evaluation.histogram import drift
+from nodeflow_capture.metrics import Metrics
+from nodeflow_capture.types import Mesh
 
 
 def _streamed_jitter(trajectory: np.ndarray) -> float:
@@ -36,7 +35,7 @@ def test_drift_ratio():
 
 
 def test_streaming_histogram_percentiles_match_exact_ones():
-    from nodes.evaluation.histogram import ErrorHistogram
+    from nodeflow_capture.evaluation.histogram import ErrorHistogram
 
     rng = np.random.default_rng(0)
     e = rng.gamma(2.0, 0.2, 50000)

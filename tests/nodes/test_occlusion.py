@@ -7,9 +7,9 @@ import io
 
 import numpy as np
 import pytest
+from nodeflow_capture.synthetic_face import SyntheticFace
 
 from nodeflow.cli import main
-from nodes.synthetic_face import SyntheticFace
 from tests.nodes.test_graphs import GRAPHS
 
 GRAPH = """name: occluded

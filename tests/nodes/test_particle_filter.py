@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.capture.particles import PFParams, systematic_resample
-from nodes.markup import load_markup
-from nodes.particle_filter import ParticleFilter
-from nodes.synthetic_face import SyntheticFace
+from nodeflow_capture.capture.particles import PFParams, systematic_resample
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.particle_filter import ParticleFilter
+from nodeflow_capture.synthetic_face import SyntheticFace
 
 
 def _clip(n):

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from nodeflow_capture.points_in_frame import PointsInFrame, clip_to_frame, outside_frame
+from nodeflow_capture.types import Frame
 
 from nodeflow.cli import main
 from nodeflow.errors import UserError
-from nodes.points_in_frame import PointsInFrame, clip_to_frame, outside_frame
-from nodes.types import Frame
 
 from .test_graphs import GRAPHS
 

@@ -96,8 +96,8 @@ def test_a_clip_without_a_face_in_a_batch_is_reported_not_fatal(shared_data, tmp
 
 
 def _folded_valid_frames(out) -> int:
-    from nodes.capture.folds import folded
-    from nodes.geometry import signed_areas
+    from nodeflow_capture.capture.folds import folded
+    from nodeflow_capture.geometry import signed_areas
 
     cap = np.load(out / "capture.npz")
     areas = signed_areas(cap["reference_vertices"], cap["triangles"])
@@ -106,7 +106,7 @@ def _folded_valid_frames(out) -> int:
 
 
 def test_real_clips_stay_on_the_face_against_the_reference_trackers(shared_data, tmp_path):
-    from nodes.evaluate_commands import score_run
+    from nodeflow_capture.evaluate_commands import score_run
 
     limits = {"single_face.mp4": (0.040, 0.07), "carphone_pristine.mp4": (0.07, 0.12)}
     for clip, (mean_limit, frame_limit) in limits.items():
@@ -121,8 +121,8 @@ def test_real_clips_stay_on_the_face_against_the_reference_trackers(shared_data,
 
 
 def test_a_shifted_start_is_pulled_back_onto_the_face(shared_data, tmp_path):
-    from nodes.evaluate_commands import score_run
-    from nodes.evaluation.reference import load_reference
+    from nodeflow_capture.evaluate_commands import score_run
+    from nodeflow_capture.evaluation.reference import load_reference
 
     reference = shared_data / "reference" / "single_face.npz"
     first = load_reference(reference).mean()[0]

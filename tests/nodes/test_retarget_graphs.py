@@ -9,19 +9,19 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.io.landmarks import read_landmarks
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.render2d import Render2D
+from nodeflow_capture.retarget.gltf import read_morph_animation
+from nodeflow_capture.retarget.rig import build_rig
+from nodeflow_capture.retarget.targets import load_target2d
+from nodeflow_capture.types import Frame
 
 from nodeflow.cli import main
 from nodeflow.graph import load_graph
 from nodeflow.node import RunContext
 from nodeflow.runs import run_graph
-from nodes.capture.meshing import build_mesh
-from nodes.io.landmarks import read_landmarks
-from nodes.markup import load_markup
-from nodes.render2d import Render2D
-from nodes.retarget.gltf import read_morph_animation
-from nodes.retarget.rig import build_rig
-from nodes.retarget.targets import load_target2d
-from nodes.types import Frame
 
 GRAPHS = Path(__file__).resolve().parents[2] / "graphs"
 ASTRONAUT = Path(__file__).resolve().parents[2] / "nodes" / "data" / "astronaut_68.json"
@@ -130,7 +130,7 @@ def test_retarget2d_on_a_real_clip(shared_data, tmp_path):
 
 
 def test_retarget3d_on_a_real_clip_with_the_surrey_face_model(shared_data, tmp_path):
-    from nodes.retarget.mesh_io import write_obj
+    from nodeflow_capture.retarget.mesh_io import write_obj
 
     sfm = np.load(shared_data / "models3d" / "sfm" / "sfm_3448.npz")
     write_obj(tmp_path / "sfm.obj", sfm["mean_vertices"], sfm["triangles"])

@@ -8,13 +8,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.synthetic_stereo import SyntheticStereo
 
 from nodeflow.cli import main
 from nodeflow.graph import load_graph
 from nodeflow.node import RunContext
 from nodeflow.runs import run_graph
-from nodes.stereo.calibration import StereoCalibration
-from nodes.synthetic_stereo import SyntheticStereo
 
 GRAPHS = Path(__file__).resolve().parents[2] / "graphs"
 

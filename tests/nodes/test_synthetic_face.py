@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.face_motion import FaceMotion
-from nodes.synthetic_face import SyntheticFace
+from nodeflow_capture.face_motion import FaceMotion
+from nodeflow_capture.synthetic_face import SyntheticFace
 
 
 @pytest.fixture(scope="module")

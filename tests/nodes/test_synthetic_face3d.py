@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.geometry import project
-from nodes.synthetic_face3d import SyntheticFace3D
+from nodeflow_capture.geometry import project
+from nodeflow_capture.synthetic_face3d import SyntheticFace3D
 
 
 def _clip(**params):

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from nodeflow_capture.tracking_monitor import TrackingMonitor
 
-from nodes.tracking_monitor import TrackingMonitor
 from tests.nodes.capture.test_folds import MESH
 
 

@@ -6,9 +6,8 @@ import shutil
 
 import numpy as np
 import pytest
-
-from nodes.errors import InputError
-from viewer.run_data import load_run
+from nodeflow_capture.errors import InputError
+from nodeflow_viewer.run_data import load_run
 
 
 def test_the_demo_run_is_found_whole(demo_run):

@@ -6,11 +6,10 @@ import shutil
 
 import numpy as np
 import pytest
-
-from nodes.pyvista_backend import pyvista
-from viewer.app import Player
-from viewer.run_data import load_run
-from viewer.scene import Scene
+from nodeflow_capture.pyvista_backend import pyvista
+from nodeflow_viewer.app import Player
+from nodeflow_viewer.run_data import load_run
+from nodeflow_viewer.scene import Scene
 
 
 @pytest.fixture()

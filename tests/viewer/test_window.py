@@ -11,10 +11,10 @@ import pytest
 
 SCRIPT = """
 import sys, time
-from nodes.pyvista_backend import pyvista
-from viewer.run_data import load_run
-from viewer.scene import Scene
-from viewer.app import Player
+from nodeflow_capture.pyvista_backend import pyvista
+from nodeflow_viewer.run_data import load_run
+from nodeflow_viewer.scene import Scene
+from nodeflow_viewer.app import Player
 scene = Scene(pyvista(False), load_run(sys.argv[1]), False, scalars="error", panel_size=(240, 200))
 player = Player(scene, fps=30)
 scene.plotter.show(interactive_update=True, auto_close=False)

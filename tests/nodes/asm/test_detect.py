@@ -6,9 +6,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from nodes.asm.detect import Detection, FaceDetector
-from nodes.face_images import ASTRONAUT, shipped_image
+from nodeflow_capture.asm.detect import Detection, FaceDetector
+from nodeflow_capture.face_images import ASTRONAUT, shipped_image
 
 ROCKET = Path(__file__).resolve().parents[2] / "data" / "rocket.jpg"
 

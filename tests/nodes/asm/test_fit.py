@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.asm.dataset import find_faces
-from nodes.asm.detect import FaceDetector
-from nodes.asm.evaluate import nme
-from nodes.asm.fit import fit_asm, start_shape
-from nodes.asm.model_file import ASMModel
-from nodes.asm.shape_model import Similarity
+from nodeflow_capture.asm.dataset import find_faces
+from nodeflow_capture.asm.detect import FaceDetector
+from nodeflow_capture.asm.evaluate import nme
+from nodeflow_capture.asm.fit import fit_asm, start_shape
+from nodeflow_capture.asm.model_file import ASMModel
+from nodeflow_capture.asm.shape_model import Similarity
 
 
 def _validation_faces(shared_data, model, count):
@@ -57,7 +56,7 @@ def test_fitting_from_a_detection_and_the_fit_score_separates_faces_from_noise(s
 def test_among_fallback_boxes_the_best_fit_is_kept_and_small_boxes_are_not_tried(shared_data):
     from dataclasses import replace
 
-    from nodes.asm.fit import best_fit
+    from nodeflow_capture.asm.fit import best_fit
 
     model = ASMModel.load()
     detector = FaceDetector()

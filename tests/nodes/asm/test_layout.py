@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.asm.layout import ibug68
+from nodeflow_capture.asm.layout import ibug68
 
 
 def test_mirror_is_an_involution_that_swaps_left_and_right():

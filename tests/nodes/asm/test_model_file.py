@@ -6,9 +6,8 @@ import json
 
 import numpy as np
 import pytest
-
-from nodes.asm.model_file import DEFAULT_MODEL, FORMAT_VERSION, ASMModel
-from nodes.errors import InputError
+from nodeflow_capture.asm.model_file import DEFAULT_MODEL, FORMAT_VERSION, ASMModel
+from nodeflow_capture.errors import InputError
 
 
 def test_the_shipped_model_loads_and_records_its_held_out_faces():

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.asm.patches import gradient_patches, sample_grids, search_patches, train_patch_model
-from nodes.asm.profiles import profiles_at, search_offsets, train_profile_model
+from nodeflow_capture.asm.patches import gradient_patches, sample_grids, search_patches, train_patch_model
+from nodeflow_capture.asm.profiles import profiles_at, search_offsets, train_profile_model
 
 
 def _disc(radius: float, centre=(100.0, 100.0), size=200) -> np.ndarray:

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.asm.dataset import find_faces, split
-from nodes.asm.shape_model import ShapeModel, Similarity, align_similarity, procrustes, rms_radius
+from nodeflow_capture.asm.dataset import find_faces, split
+from nodeflow_capture.asm.shape_model import ShapeModel, Similarity, align_similarity, procrustes, rms_radius
 
 
 def _shapes(rng, n=200, points=20, modes=3):
@@ -55,7 +54,7 @@ def test_constrain_limits_each_parameter_to_its_bound():
 
 
 def test_pdm_of_the_shared_training_faces_keeps_its_variance(shared_data):
-    from nodes.io.landmarks import read_pts
+    from nodeflow_capture.io.landmarks import read_pts
 
     train, _ = split(find_faces(shared_data / "faces68" / "train"))
     shapes = np.stack([read_pts(f.points_path) for f in train[:300]])

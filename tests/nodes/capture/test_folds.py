@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from nodes.capture.folds import folded, limit_step
-from nodes.capture.meshing import build_mesh
-from nodes.face_images import load_face
-from nodes.geometry import signed_areas
-from nodes.markup import load_markup
+from nodeflow_capture.capture.folds import folded, limit_step
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.face_images import load_face
+from nodeflow_capture.geometry import signed_areas
+from nodeflow_capture.markup import load_markup
 
 _, LANDMARKS = load_face("astronaut", None)
 MESH = build_mesh(load_markup("capture44").select(LANDMARKS), load_markup("capture44"), 150)

@@ -8,10 +8,18 @@ import sys
 
 import pytest
 
-CAPTURE_NODES = ["nodes.lk_tracker", "nodes.particle_filter", "nodes.laplacian_init", "nodes.lm_mesh_tracker",
-                 "nodes.delaunay", "nodes.feature_vertices", "nodes.tracking_monitor",
-                 "nodes.lk_vertex_tracker"]
-FORBIDDEN = ("nodes.asm", "nodes.retarget", "nodes.stereo", "matplotlib")
+CAPTURE_NODES = [f"nodeflow_capture.{name}" for name in (
+    "lk_tracker",
+    "particle_filter",
+    "laplacian_init",
+    "lm_mesh_tracker",
+    "delaunay",
+    "feature_vertices",
+    "tracking_monitor",
+    "lk_vertex_tracker",
+)]
+FORBIDDEN = ("nodeflow_capture.asm", "nodeflow_capture.retarget", "nodeflow_capture.stereo",
+             "matplotlib")
 
 
 @pytest.mark.parametrize("module", CAPTURE_NODES)

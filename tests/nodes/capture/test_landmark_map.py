@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.capture.landmark_map import carry, map_points
+from nodeflow_capture.capture.landmark_map import carry, map_points
 
 SQUARE = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], np.float64)
 TRIANGLES = np.array([[0, 1, 2], [0, 2, 3]])

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from nodeflow_capture.capture.lm import anchor_term
+from nodeflow_capture.capture.mesh_model import MeshModel
 
-from nodes.capture.lm import anchor_term
-from nodes.capture.mesh_model import MeshModel
 from tests.nodes.capture.test_folds import MESH
 
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.evaluation.reference import Reference, ReferenceFileError, score_landmarks68
+from nodeflow_capture.evaluation.reference import Reference, ReferenceFileError, score_landmarks68
 
 
 def _reference(frames: int = 4) -> Reference:

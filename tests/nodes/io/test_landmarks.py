@@ -6,9 +6,8 @@ import json
 
 import numpy as np
 import pytest
-
-from nodes.errors import InputError
-from nodes.io.landmarks import read_landmarks
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.landmarks import read_landmarks
 
 
 def test_formats(tmp_path):
@@ -38,7 +37,7 @@ def test_errors_name_the_file(tmp_path):
 
 
 def test_pts_files_are_written_and_read_back(tmp_path):
-    from nodes.io.landmarks import read_pts, write_pts
+    from nodeflow_capture.io.landmarks import read_pts, write_pts
 
     points = np.array([[1.5, 2.25], [300.125, 40.0], [np.nan, np.nan]])
     write_pts(tmp_path / "a.pts", points)

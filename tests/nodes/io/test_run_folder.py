@@ -1,13 +1,13 @@
-"""The run folder's names: every array a capture writes is one that nodes.io.run_folder names."""
+"""The run folder's names: every array a capture writes is one that nodeflow_capture.io.run_folder names."""
 
 from __future__ import annotations
 
 import numpy as np
+from nodeflow_capture.io import run_folder
+from nodeflow_capture.io.run_folder import CaptureKeys
 
 from nodeflow.graph import load_graph
 from nodeflow.runs import run_graph
-from nodes.io import run_folder
-from nodes.io.run_folder import CaptureKeys
 from tests.nodes.test_graphs import GRAPHS
 
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 import av
 import numpy as np
 import pytest
-
-from nodes.errors import InputError
-from nodes.io.video import VideoFile, check_video, even
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.video import VideoFile, check_video, even
 
 
 def _frames(n: int, h: int, w: int):

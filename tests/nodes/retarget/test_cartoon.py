@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.asm.layout import ibug68
-from nodes.retarget.cartoon import INK, LIPS, MOUTH, SKIN, cartoon_face
+from nodeflow_capture.asm.layout import ibug68
+from nodeflow_capture.retarget.cartoon import INK, LIPS, MOUTH, SKIN, cartoon_face
 
 
 def test_landmarks_are_symmetric_inside_the_canvas_and_on_the_drawing():

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import igl
 import numpy as np
-
-from nodes.retarget.head3d import landmarks_mm, stylised_head
+from nodeflow_capture.retarget.head3d import landmarks_mm, stylised_head
 
 
 def test_landmarks_are_vertices_and_the_mesh_is_about_the_asked_size():

@@ -7,11 +7,10 @@ import json
 import numpy as np
 import pytest
 import pyvista as pv
-
-from nodes.errors import InputError
-from nodes.retarget.gltf import read_morph_animation, write_morph_animation
-from nodes.retarget.head3d import stylised_head
-from nodes.retarget.mesh_io import read_landmark_map, read_mesh, write_obj, write_ply
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.retarget.gltf import read_morph_animation, write_morph_animation
+from nodeflow_capture.retarget.head3d import stylised_head
+from nodeflow_capture.retarget.mesh_io import read_landmark_map, read_mesh, write_obj, write_ply
 
 
 @pytest.fixture(scope="module")

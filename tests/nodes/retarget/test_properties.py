@@ -7,14 +7,13 @@ from pathlib import Path
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from nodes.capture.meshing import build_mesh
-from nodes.io.landmarks import read_landmarks
-from nodes.markup import load_markup
-from nodes.retarget.rbf import MultiquadricRBF
-from nodes.retarget.rig import build_rig
-from nodes.retarget.similarity import apply, fit_similarity
-from nodes.retarget.targets import Target2D, load_target2d
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.io.landmarks import read_landmarks
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.rbf import MultiquadricRBF
+from nodeflow_capture.retarget.rig import build_rig
+from nodeflow_capture.retarget.similarity import apply, fit_similarity
+from nodeflow_capture.retarget.targets import Target2D, load_target2d
 
 MARKUP = load_markup("capture44")
 ASTRONAUT = Path(__file__).resolve().parents[3] / "nodes" / "data" / "astronaut_68.json"

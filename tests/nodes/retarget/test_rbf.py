@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.errors import InputError
-from nodes.retarget.rbf import MultiquadricRBF, centre_widths, displacement_scale, mean_edge_length
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.retarget.rbf import MultiquadricRBF, centre_widths, displacement_scale, mean_edge_length
 
 
 @pytest.mark.parametrize("affine", [True, False])

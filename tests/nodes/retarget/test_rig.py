@@ -6,14 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from nodes.capture.meshing import build_mesh
-from nodes.errors import InputError
-from nodes.io.landmarks import read_landmarks
-from nodes.markup import load_markup
-from nodes.retarget import similarity
-from nodes.retarget.rig import build_rig
-from nodes.retarget.targets import Target2D, load_target2d, load_target3d
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.io.landmarks import read_landmarks
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget import similarity
+from nodeflow_capture.retarget.rig import build_rig
+from nodeflow_capture.retarget.targets import Target2D, load_target2d, load_target3d
 
 ASTRONAUT = Path(__file__).resolve().parents[3] / "nodes" / "data" / "astronaut_68.json"
 MARKUP = load_markup("capture44")
@@ -125,10 +124,16 @@ def test_a_3d_capture_retargets_onto_itself_with_either_correspondence():
 
 def test_pose3d_keeps_head_turns_out_of_the_expression():
     """A 3D head turning up to 15° with no expression: the cartoon should not move but as a whole."""
-    from nodes.face_images import load_face
-    from nodes.geometry import project
-    from nodes.stereo.render import rasterise
-    from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
+    from nodeflow_capture.face_images import load_face
+    from nodeflow_capture.geometry import project
+    from nodeflow_capture.stereo.render import rasterise
+    from nodeflow_capture.stereo.synthetic import (
+        StereoMotion,
+        StereoScene,
+        StereoTruth,
+        default_face,
+        rig_calibration,
+    )
 
     photo, photo_landmarks = load_face("astronaut", None)
     face = default_face(photo, photo_landmarks, vertices=3000)

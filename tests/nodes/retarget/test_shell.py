@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from nodes.errors import InputError
-from nodes.retarget.head3d import stylised_head
-from nodes.retarget.shell import ShellDeformer
-from nodes.retarget.surface import SurfacePoints, project_front
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.retarget.head3d import stylised_head
+from nodeflow_capture.retarget.shell import ShellDeformer
+from nodeflow_capture.retarget.surface import SurfacePoints, project_front
 
 
 @pytest.fixture(scope="module")

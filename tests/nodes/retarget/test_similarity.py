@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from nodeflow_capture.retarget.similarity import about, apply, fit_similarity, lift_planar
 from scipy.spatial.transform import Rotation
-
-from nodes.retarget.similarity import about, apply, fit_similarity, lift_planar
 
 
 def _similarity(d: int, rng: np.random.Generator) -> np.ndarray:

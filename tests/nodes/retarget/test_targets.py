@@ -7,15 +7,14 @@ import json
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.retarget.mesh_io import write_obj
+from nodeflow_capture.retarget.rig import build_rig
+from nodeflow_capture.retarget.shell import ShellDeformer
+from nodeflow_capture.retarget.similarity import apply
+from nodeflow_capture.retarget.targets import load_target2d, load_target3d
 from scipy.spatial import Delaunay
-
-from nodes.errors import InputError
-from nodes.markup import load_markup
-from nodes.retarget.mesh_io import write_obj
-from nodes.retarget.rig import build_rig
-from nodes.retarget.shell import ShellDeformer
-from nodes.retarget.similarity import apply
-from nodes.retarget.targets import load_target2d, load_target3d
 
 MARKUP = load_markup("capture44")
 
@@ -67,7 +66,7 @@ def test_eos_landmark_maps_are_read_and_a_map_without_the_jaw_is_refused(tmp_pat
 
 
 def test_the_mediapipe_canonical_mesh_reads(shared_data):
-    from nodes.retarget.mesh_io import read_mesh
+    from nodeflow_capture.retarget.mesh_io import read_mesh
 
     folder = shared_data / "models3d" / "mediapipe_canonical"
     vertices, triangles, _ = read_mesh(folder / "canonical_face_model.obj")
@@ -81,7 +80,7 @@ def test_deform3d_rebuilds_a_surrey_expression_from_its_driving_points(sfm, expr
     f = sfm["triangles"].astype(np.int64)
     ids = sfm["ibug_vertex"]
     delta = sfm["blendshapes"][list(sfm["blendshape_names"]).index(expression)].astype(np.float64)
-    from nodes.retarget.targets import Target3D
+    from nodeflow_capture.retarget.targets import Target3D
 
     target = Target3D(v, f, MARKUP.select(v[ids], np.float64), None, "sfm")
     inner = Delaunay(target.landmarks[:, :2]).find_simplex(v[:, :2]) >= 0

@@ -5,10 +5,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.retarget.warp2d import PiecewiseAffineWarp
 from scipy.spatial import Delaunay
-
-from nodes.errors import InputError
-from nodes.retarget.warp2d import PiecewiseAffineWarp
 
 
 @pytest.fixture(scope="module")

@@ -5,12 +5,12 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from nodeflow_capture.errors import InputError
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.stereo.chessboard import render_board
 from scipy.spatial.transform import Rotation
 
 from nodeflow.cli import main
-from nodes.errors import InputError
-from nodes.stereo.calibration import StereoCalibration
-from nodes.stereo.chessboard import render_board
 
 K = np.array([[800.0, 0, 319.5], [0, 800.0, 239.5], [0, 0, 1]])
 RIG_R = Rotation.from_euler("y", 2.0, degrees=True).as_matrix()

@@ -5,13 +5,18 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
-from nodes.capture.meshing import build_mesh
-from nodes.face_images import load_face
-from nodes.geometry import project
-from nodes.markup import load_markup
-from nodes.stereo.match import Rectifier, match_points
-from nodes.stereo.synthetic import StereoMotion, StereoScene, StereoTruth, default_face, rig_calibration
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.face_images import load_face
+from nodeflow_capture.geometry import project
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.stereo.match import Rectifier, match_points
+from nodeflow_capture.stereo.synthetic import (
+    StereoMotion,
+    StereoScene,
+    StereoTruth,
+    default_face,
+    rig_calibration,
+)
 
 MARKUP = load_markup("capture44")
 
@@ -61,8 +66,8 @@ def test_rectification_round_trips_points():
 def test_the_node_matches_again_when_a_new_left_mesh_arrives(pair):
     from dataclasses import replace
 
-    from nodes.stereo_match import StereoMatch
-    from nodes.types import Frame
+    from nodeflow_capture.stereo_match import StereoMatch
+    from nodeflow_capture.types import Frame
 
     left, right, mesh, calibration, _ = pair
     node = StereoMatch("match", StereoMatch.Params())

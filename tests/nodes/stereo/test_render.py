@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-
-from nodes.geometry import project
-from nodes.stereo.render import rasterise, shade
+from nodeflow_capture.geometry import project
+from nodeflow_capture.stereo.render import rasterise, shade
 
 
 def _plane_mesh(n: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

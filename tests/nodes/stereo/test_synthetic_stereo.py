@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from nodeflow_capture.geometry import project
+from nodeflow_capture.stereo.calibration import StereoCalibration
+from nodeflow_capture.synthetic_stereo import SyntheticStereo
 
 from nodeflow.node import RunContext
-from nodes.geometry import project
-from nodes.stereo.calibration import StereoCalibration
-from nodes.synthetic_stereo import SyntheticStereo
 
 
 def _packets(tmp_path, **params):

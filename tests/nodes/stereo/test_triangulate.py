@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-
-from nodes.geometry import project
-from nodes.stereo.synthetic import rig_calibration
-from nodes.stereo.triangulate import triangulate
+from nodeflow_capture.geometry import project
+from nodeflow_capture.stereo.synthetic import rig_calibration
+from nodeflow_capture.stereo.triangulate import triangulate
 
 
 def _pairs(n: int = 200):
