@@ -29,7 +29,7 @@ from nodeflow.node import Node, RunContext, Source
 from nodeflow.outdir import claim
 from nodeflow.ports import Output
 from nodeflow.profile import Profiler
-from nodeflow.registry import REGISTRY, Registry
+from nodeflow.registry import REGISTRY, OverlayRegistry, Registry
 from nodeflow.spec import SHIPPED_GRAPHS, load_spec
 from nodeflow.stream import StreamRunner
 from nodeflow.validate import CompiledGraph, compile_graph
@@ -62,20 +62,6 @@ def fed_type(original: type[Node]) -> type[IterableSource]:
     return type(f"Fed{original.__name__}", (IterableSource,),
                 {**ports, "type_name": f"{original.type_name} (fed from Python)",
                  "__doc__": f"{original.type_name}'s packets, fed from a Python iterable."})
-
-
-class _Fed(Registry):
-    """A registry that also knows the fed source types of one run."""
-
-    def __init__(self, base: Registry, extra: dict[str, type[Node]]):
-        super().__init__(use_entry_points=False)
-        self._base, self._types = base, dict(extra)
-
-    def get(self, name: str) -> type[Node] | None:
-        return self._types.get(name) or self._base.get(name)
-
-    def names(self) -> list[str]:
-        return sorted({*self._types, *self._base.names()})
 
 
 @dataclass
@@ -252,7 +238,7 @@ def _feed_types(spec: Any, sources: dict[str, Iterable[Any]], registry: Registry
         node.type, node.params = fed.type_name, {}
     if problems:
         raise GraphInvalid(problems)
-    return _Fed(registry, extra)
+    return OverlayRegistry(registry, extra)
 
 
 def _feed(instances: dict, graph: CompiledGraph, sources: dict[str, Iterable[Any]],

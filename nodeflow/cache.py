@@ -140,6 +140,22 @@ class Cache:
     def __init__(self, root: str | Path | None = None):
         self.root = Path(root) if root is not None else default_cache_dir()
 
+    def info(self) -> tuple[int, int]:
+        """(entries, bytes on disk, their data files included)."""
+        if not self.root.is_dir():
+            return 0, 0
+        files = [p for p in self.root.rglob("*") if p.is_file()]
+        return sum(p.suffix == ".pkl" for p in files), sum(p.stat().st_size for p in files)
+
+    def clear(self) -> tuple[int, int]:
+        """Remove every entry; returns what :meth:`info` said before."""
+        before = self.info()
+        if self.root.is_dir():
+            for sub in self.root.iterdir():
+                if sub.is_dir() and len(sub.name) == 2:
+                    shutil.rmtree(sub)
+        return before
+
     def _path(self, key: str) -> Path:
         return self.root / key[:2] / f"{key}.pkl"
 

@@ -25,6 +25,7 @@ from nodeflow import __version__
 from nodeflow.ablation_report import write_report
 from nodeflow.api import graph_path
 from nodeflow.cache import Cache, default_cache_dir
+from nodeflow.checks import check_file
 from nodeflow.describe import describe_all, describe_text
 from nodeflow.draw import to_dot, to_mermaid, to_png
 from nodeflow.errors import (
@@ -93,7 +94,8 @@ def _add_cache_args(p: argparse.ArgumentParser) -> None:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nodeflow", description=__doc__.split("\n\n")[0])
     parser.add_argument("--version", action="version", version=f"nodeflow {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+    for flag, help_text in GLOBAL_FLAGS.items():
+        parser.add_argument(*flag, action="store_true", help=help_text)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a graph", description="Run a graph into an output folder.")
@@ -142,6 +144,12 @@ def _parser() -> argparse.ArgumentParser:
     draw.add_argument("--format", choices=("dot", "mermaid", "png"), default="dot")
     draw.add_argument("-o", "--out", type=Path, help="write to this file instead of stdout")
 
+    cache = sub.add_parser("cache", help="see or clear the batch cache")
+    cache.add_argument("action", choices=("info", "clear"),
+                       help="info: where it is and its size; clear: empty it")
+    cache.add_argument("--cache-dir", type=Path, default=None,
+                       help=f"cache folder (default {default_cache_dir()})")
+
     schema = sub.add_parser("schema", help="JSON Schema of graph files, for editors")
     schema.add_argument("-o", "--out", type=Path, help="write to this file instead of stdout")
     for entry in importlib.metadata.entry_points(group=COMMAND_ENTRY_POINTS):
@@ -154,15 +162,31 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+GLOBAL_FLAGS = {
+    ("--debug",): "show tracebacks of internal errors",
+    ("-q", "--quiet"): "print errors only (no progress bar, report or list of files)",
+    ("-v", "--verbose"): "also print the graph, the output folder and the per-node timings",
+}
+
+
 def _debug_anywhere(sub: argparse._SubParsersAction) -> None:
-    """Accept ``--debug`` after the subcommand (and its sub-subcommands) too."""
+    """Accept ``--debug``, ``-q`` and ``-v`` after the subcommand (and its sub-subcommands) too."""
     for parser in sub.choices.values():
-        if not any("--debug" in action.option_strings for action in parser._actions):
-            parser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                                help="show tracebacks of internal errors")
+        taken = {option for action in parser._actions for option in action.option_strings}
+        for flag, help_text in GLOBAL_FLAGS.items():
+            free = [f for f in flag if f not in taken]
+            if free:
+                parser.add_argument(*free, dest=flag[-1].lstrip("-"), action="store_true",
+                                    default=argparse.SUPPRESS, help=help_text)
         for action in parser._actions:
             if isinstance(action, argparse._SubParsersAction):
                 _debug_anywhere(action)
+
+
+def _say(args: argparse.Namespace, text: str) -> None:
+    """Print ``text`` unless ``-q``."""
+    if not args.quiet:
+        print(text)
 
 
 def _emit(text: str, out: Path | None) -> None:
@@ -199,7 +223,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _graph_file(args)
     inputs = _pairs(args.input, "-i")
     cache = None if args.no_cache or args.mode != "batch" else Cache(args.cache_dir)
-    progress = False if args.no_progress else None
+    progress = False if args.no_progress or args.quiet else None
     if args.over:
         try:
             name, values = expand_over(args.over)
@@ -221,21 +245,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out_dir = args.out or Path("runs") / graph.spec.name
     if args.out is None:
         graph = load_graph(args.graph, inputs, args.set, out_dir, allow_any_include=anywhere)
+    if args.verbose:
+        print(f"graph {graph.spec.file} ({len(graph.nodes)} nodes), {args.mode} mode, into {out_dir}")
     outcome = run_graph(graph, out_dir, args.mode, cache, progress, args.strict, args.profile,
                         args.threads or None, replace=args.force, allow_outside=args.allow_outside)
-    if args.profile and outcome.profiler is not None:
+    if (args.profile or args.verbose) and outcome.profiler is not None and not args.quiet:
         print(outcome.profiler.table())
     if outcome.batch is not None:
         cached = [n for n, s in outcome.batch.status.items() if s == "cached"]
-        print(f"{len(outcome.batch.status) - len(cached)} nodes ran, {len(cached)} from cache"
-              + (f" ({', '.join(cached)})" if cached else ""))
+        _say(args, f"{len(outcome.batch.status) - len(cached)} nodes ran, {len(cached)} from cache"
+             + (f" ({', '.join(cached)})" if cached else ""))
     for line in outcome.report:
-        print(line)
+        _say(args, line)
     for line in written_lines(outcome.written, out_dir):
-        print(line)
+        _say(args, line)
     for path, why in outcome.discarded:
         print(f"not written: {path} ({why})", file=sys.stderr)
-    print(f"manifest: {out_dir / 'manifest.json'}")
+    _say(args, f"manifest: {out_dir / 'manifest.json'}")
     if outcome.error:
         print(f"error: {outcome.error}", file=sys.stderr)
     return outcome.exit_code
@@ -318,10 +344,10 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     _graph_file(args)
-    graph = load_graph(args.graph, _pairs(args.input, "-i"), args.set,
-                       allow_any_include=args.allow_any_include)
-    print(f"{args.graph}: ok ({len(graph.nodes)} nodes, {len(graph.edges)} edges, "
-          f"{len(graph.sources)} source{'s' if len(graph.sources) != 1 else ''})")
+    checked = check_file(args.graph, _pairs(args.input, "-i"), args.set, args.allow_any_include)
+    print(f"{args.graph}: {checked.lines[0]}")
+    for line in checked.lines[1:]:
+        print(f"  {line}")
     return EXIT_OK
 
 
@@ -360,8 +386,17 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_cache(args: argparse.Namespace) -> int:
+    cache = Cache(args.cache_dir)
+    entries, size = cache.clear() if args.action == "clear" else cache.info()
+    what = "removed" if args.action == "clear" else "holds"
+    print(f"batch cache {cache.root}: {what} {entries} entr{'y' if entries == 1 else 'ies'}, "
+          f"{size / 2**20:.1f} MiB")
+    return EXIT_OK
+
+
 COMMANDS = {"run": _cmd_run, "batch": _cmd_batch, "ablate": _cmd_ablate, "validate": _cmd_validate,
-            "nodes": _cmd_nodes, "graph": _cmd_graph, "schema": _cmd_schema}
+            "nodes": _cmd_nodes, "graph": _cmd_graph, "schema": _cmd_schema, "cache": _cmd_cache}
 
 
 def main(argv: list[str] | None = None) -> int:

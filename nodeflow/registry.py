@@ -94,6 +94,20 @@ class Registry:
         return self.get(name) is not None
 
 
+class OverlayRegistry(Registry):
+    """A registry that knows some extra types on top of another one (for one run or one check)."""
+
+    def __init__(self, base: Registry, extra: dict[str, type[Node]]):
+        super().__init__(use_entry_points=False)
+        self._base, self._types = base, dict(extra)
+
+    def get(self, name: str) -> type[Node] | None:
+        return self._types.get(name) or self._base.get(name)
+
+    def names(self) -> list[str]:
+        return sorted({*self._types, *self._base.names()})
+
+
 def _qualified(cls: type) -> str:
     return f"{cls.__module__}.{cls.__qualname__}"
 

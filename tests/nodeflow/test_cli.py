@@ -127,7 +127,10 @@ def test_graph_drawing_needs_no_values_for_required_inputs(graph_file, capsys):
           w: {type: CsvWriter, params: {path: "${n}.csv"}, inputs: {x: src.value}}
     """)
     assert main(["graph", str(path), "--format", "mermaid"]) == 0
-    assert main(["validate", str(path)]) == 2
+    capsys.readouterr()
+    assert main(["validate", str(path)]) == 0
+    assert "inputs not set (required to run): n" in capsys.readouterr().out
+    assert main(["run", str(path), "-o", str(path.parent / "out"), "--no-progress"]) == 2
     assert "required input 'n' has no value" in capsys.readouterr().err
 
 
@@ -211,7 +214,7 @@ def test_a_shipped_graph_is_found_by_name(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["validate", "demo"]) == 0
     assert "demo.yaml: ok" in capsys.readouterr().out
-    assert main(["validate", "ablations/real", "-i", "video=x.mp4", "-i", "reference=r.npz"]) in (0, 2)
+    assert main(["validate", "ablations/real", "-i", "video=x.mp4", "-i", "reference=r.npz"]) == 0
     capsys.readouterr()
     assert main(["validate", "no_such_graph"]) == 2
     assert "shipped graphs: " in capsys.readouterr().err
