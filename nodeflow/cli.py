@@ -26,7 +26,7 @@ from nodeflow.ablation_report import write_report
 from nodeflow.api import graph_path
 from nodeflow.cache import Cache, default_cache_dir
 from nodeflow.checks import check_file
-from nodeflow.describe import describe_all, describe_text
+from nodeflow.describe import describe_all, describe_markdown, describe_text
 from nodeflow.draw import to_dot, to_mermaid, to_png
 from nodeflow.errors import (
     EXIT_INTERRUPTED,
@@ -137,7 +137,8 @@ def _parser() -> argparse.ArgumentParser:
 
     nodes = sub.add_parser("nodes", help="list registered node types with ports and params")
     nodes.add_argument("types", nargs="*", help="only these types")
-    nodes.add_argument("--format", choices=("text", "json"), default="text")
+    nodes.add_argument("--format", choices=("text", "json", "markdown"), default="text")
+    nodes.add_argument("-o", "--out", type=Path, help="write to this file instead of stdout")
 
     draw = sub.add_parser("graph", help="draw a graph as DOT or Mermaid")
     _add_graph_args(draw)
@@ -361,9 +362,11 @@ def _cmd_nodes(args: argparse.Namespace) -> int:
             raise UsageError(f"unknown node type '{missing[0]}'" + (f" ({hint})" if hint else ""))
         infos = [known[t] for t in args.types]
     if args.format == "json":
-        print(json.dumps(infos, indent=2, default=repr))
+        _emit(json.dumps(infos, indent=2, default=repr) + "\n", args.out)
+    elif args.format == "markdown":
+        _emit(describe_markdown(infos), args.out)
     else:
-        print("\n\n".join(describe_text(i) for i in infos))
+        _emit("\n\n".join(describe_text(i) for i in infos) + "\n", args.out)
     return EXIT_OK
 
 

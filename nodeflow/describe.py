@@ -81,5 +81,37 @@ def describe_text(info: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def describe_markdown(infos: list[dict[str, Any]]) -> str:
+    """The node reference as a Markdown page (``docs/nodes.md``, ``nodeflow nodes --format markdown``)."""
+    out = ["# Node reference", "",
+           "Generated from the registry by `nodeflow nodes --format markdown -o docs/nodes.md`; "
+           "a test keeps it equal to what the code declares.", ""]
+    out += [f"* [{i['type']}](#{i['type'].lower()}) — {i['summary']}" for i in infos]
+    for info in infos:
+        kind = "source" if info["source"] else "node"
+        out += ["", f"## {info['type']}", "", f"{info['summary']} *({kind}, `{info['module']}`)*"]
+        rows = []
+        for key in ("inputs", "outputs"):
+            for name, port in info[key].items():
+                opt = " (optional)" if port.get("optional") else ""
+                what = _cell(port["description"])
+                rows.append(f"| {key[:-1]} | `{name}` | `{port['type']}`{opt} | {what} |")
+        for name, st in info["static"].items():
+            opt = " (optional)" if st["optional"] else ""
+            rows.append(f"| static | `{name}` | file{opt} | {_cell(st['description'])} |")
+        for name, par in info["params"].items():
+            default = "required" if par["required"] else f"`{par['default']!r}`"
+            rng = f" [{par['range']}]" if par["range"] else ""
+            rows.append(f"| param | `{name}` | `{_cell(par['type'])}` = {_cell(default)}{rng} | "
+                        f"{_cell(par['description'])} |")
+        if rows:
+            out += ["", "| | name | type | what |", "|---|---|---|---|", *rows]
+    return "\n".join(out) + "\n"
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
 def describe_all(registry: Registry) -> list[dict[str, Any]]:
     return [describe_type(registry.get(name)) for name in registry.names()]

@@ -2,7 +2,7 @@
 
 Writers (CaptureWriter, RetargetWriter, Mesh3DWriter, Render2D) and readers
 (``nodeflow view``, ``nodeflow evaluate``) take the names from here, so a
-file or an array is named in one place. The README's "Output formats"
+file or an array is named in one place. `docs/formats.md`
 describes the same.
 """
 
