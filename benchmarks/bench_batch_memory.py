@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from results_io import write_results
+from results_io import markdown_table, write_doc_table, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 GRAPH = ROOT / "graphs" / "ablations" / "synthetic.yaml"
@@ -49,6 +49,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, nargs="+", default=[1000, 10000])
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--docs", action="store_true", help="also rewrite its table in docs/performance.md")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -61,6 +62,11 @@ def main() -> None:
         print(f"batch mode, {frames} frames at 640x480: peak RSS {r['peak_rss_mib']:.0f} MiB, "
               f"{r['seconds']:.0f} s ({1000 * r['seconds'] / frames:.1f} ms/frame)", flush=True)
     write_results(args.json, {"graph": str(GRAPH.relative_to(ROOT)), "runs": results})
+    if args.docs:
+        rows = [[f"{r['frames']:,}", f"{r['peak_rss_mib']:.0f}", f"{1000 * r['seconds'] / r['frames']:.1f}"]
+                for r in results]
+        write_doc_table("performance.md", "batch_memory",
+                        markdown_table(["frames (640x480)", "peak RSS MiB", "ms a frame"], rows))
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 from nodeflow_capture.shared_data import shared_data_dir
-from results_io import write_results
+from results_io import markdown_table, write_doc_table, write_results
 
 from nodeflow.graph import load_graph
 from nodeflow.runs import run_graph
@@ -87,6 +87,7 @@ def peak_rss_kib(frames: int) -> int:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--docs", action="store_true", help="also rewrite its table in docs/performance.md")
     parser.add_argument("--memory", type=int, default=0, metavar="N", help="also compare N vs 100 frames")
     parser.add_argument("--memory-child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -112,6 +113,22 @@ def main() -> None:
         print(f"peak RSS: 100 frames {rss[100] / 1024:.1f} MiB, {args.memory} frames "
               f"{rss[args.memory] / 1024:.1f} MiB ({rss[args.memory] / rss[100]:.3f}x)")
     write_results(args.json, results)
+    if args.docs:
+        write_doc_table("performance.md", "capture_speed", speed_table(results))
+
+
+def speed_table(results: dict) -> str:
+    """The per-clip table of docs/performance.md from this benchmark's results."""
+    header = ["clip", "chain ms/frame median (p90)", *CHAIN, "framework"]
+    rows = []
+    for name, r in results.items():
+        if not isinstance(r, dict) or "chain_ms_median" not in r:
+            continue
+        nodes = r["per_node_ms_median"]
+        rows.append([name, f"{r['chain_ms_median']:.1f} ({r['chain_ms_p90']:.1f})",
+                     *(f"{nodes[n]:.2f}" if n in nodes else "" for n in CHAIN),
+                     f"{r['framework_overhead_ms_median']:.2f}"])
+    return markdown_table(header, rows)
 
 
 if __name__ == "__main__":

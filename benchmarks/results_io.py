@@ -1,4 +1,9 @@
-"""Writing a benchmark's figures: the JSON file its ``--json`` option names."""
+"""Writing a benchmark's figures: the JSON file its ``--json`` option names, and its table in docs/.
+
+A docs page holds a benchmark's table between ``<!-- bench:NAME -->`` and
+``<!-- /bench:NAME -->``; :func:`write_doc_table` replaces what is between, so
+the page says what the last run measured.
+"""
 
 from __future__ import annotations
 
@@ -14,3 +19,26 @@ def write_results(path: Path | None, results: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=1))
     print(f"wrote {path}")
+
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
+    """A Markdown table of ``rows`` under ``header``."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_doc_table(page: str, name: str, table: str) -> None:
+    """Put ``table`` between the ``bench:name`` markers of ``docs/page`` and say so."""
+    path = DOCS / page
+    text = path.read_text()
+    start, end = f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
+    if start not in text or end not in text:
+        raise SystemExit(f"{path} has no {start} ... {end} markers for this table")
+    before, rest = text.split(start, 1)
+    after = rest.split(end, 1)[1]
+    path.write_text(f"{before}{start}\n{table}\n{end}{after}")
+    print(f"wrote the {name} table in {path}")
