@@ -29,6 +29,7 @@ from nodeflow.runtime import (
     SourceCheck,
     StaticStore,
     Stepper,
+    call_process,
     instantiate,
     open_node,
     shut_down,
@@ -231,7 +232,6 @@ class BatchRunner:
         values: dict[int, Any] = {}
         timestamps: list[int] = []
         inputs: dict[str, list[Any]] = {port: [] for port in cn.cls.input_ports}
-        clock = time.perf_counter_ns
         for ts in all_ts:
             for slot, lookup in lookups:
                 values[slot] = lookup.get(ts)
@@ -244,13 +244,7 @@ class BatchRunner:
                 for port, value in kwargs.items():
                     inputs[port].append(value)
                 continue
-            t0 = clock()
-            try:
-                out = node.process(ts, **kwargs)
-            except Exception as exc:
-                raise NodeFailed(node.id, node.type_name, ts, exc) from exc
-            stats.add(clock() - t0)
-            for port, value in check.result(out, ts).items():
+            for port, value in call_process(node, kwargs, ts, check, stats).items():
                 if value is not None:
                     produced[(node.id, port)].append(ts, value)
         if vectorised:

@@ -273,6 +273,18 @@ class SourceCheck:
         return ts, self.outputs.result(item[1], ts)
 
 
+def call_process(node: Node, kwargs: dict[str, Any], timestamp: int, check: OutputCheck,
+                 stats: NodeStats) -> dict[str, Any]:
+    """``node.process`` at ``timestamp``: timed into ``stats``, failures named, outputs checked."""
+    t0 = time.perf_counter_ns()
+    try:
+        result = node.process(timestamp, **kwargs)
+    except Exception as exc:
+        raise NodeFailed(node.id, node.type_name, timestamp, exc) from exc
+    stats.add(time.perf_counter_ns() - t0)
+    return check.result(result, timestamp)
+
+
 class Stepper:
     """Runs ``node_ids`` (topologically ordered) for one timestamp over a slot list.
 
@@ -305,18 +317,11 @@ class Stepper:
 
     def step(self, timestamp: int, values: list[Any]) -> None:
         """Run the nodes for ``timestamp``, reading and writing ``values`` in place."""
-        clock = time.perf_counter_ns
         for node, rule, check, stats, outputs in self.plans:
             kwargs = rule.inputs_at(values)
             if kwargs is None:
                 continue
-            t0 = clock()
-            try:
-                result = node.process(timestamp, **kwargs)
-            except Exception as exc:
-                raise NodeFailed(node.id, node.type_name, timestamp, exc) from exc
-            stats.add(clock() - t0)
-            for port, value in check.result(result, timestamp).items():
+            for port, value in call_process(node, kwargs, timestamp, check, stats).items():
                 values[outputs[port]] = value
         for _, rule, _, _, _ in self.plans:
             rule.advance(values)
