@@ -133,10 +133,6 @@ class Stream:
         """Timestamp → position of its packet."""
         return {t: i for i, t in enumerate(self.timestamps)}
 
-    def by_timestamp(self) -> dict[int, Any]:
-        """Every packet by timestamp (loads the spilled ones: for small streams and tests)."""
-        return dict(zip(self.timestamps, self.values, strict=True))
-
     def __len__(self) -> int:
         return len(self.timestamps)
 
