@@ -24,12 +24,11 @@ import numpy as np
 
 from nodeflow.batch import BatchRunner
 from nodeflow.errors import GraphInvalid, Location, Problem
-from nodeflow.manifest import build_manifest, now, write_manifest
 from nodeflow.node import Node, RunContext, Source
-from nodeflow.outdir import claim
 from nodeflow.ports import Output
 from nodeflow.profile import Profiler
 from nodeflow.registry import REGISTRY, OverlayRegistry, Registry
+from nodeflow.runs import run_graph
 from nodeflow.spec import SHIPPED_GRAPHS, load_spec
 from nodeflow.stream import StreamRunner
 from nodeflow.validate import CompiledGraph, compile_graph
@@ -39,8 +38,8 @@ class IterableSource(Source):
     """A source whose packets come from a Python iterable (see :func:`run`); not cacheable.
 
     :func:`fed_type` derives one per replaced node with that node's output
-    ports, so the graph is checked as written; the items are handed over after
-    the node is created.
+    ports and its items, so the graph is checked as written and runs as any
+    other.
     """
 
     cacheable = False
@@ -55,12 +54,12 @@ class IterableSource(Source):
         return len(self.items) if hasattr(self.items, "__len__") else None
 
 
-def fed_type(original: type[Node]) -> type[IterableSource]:
-    """An :class:`IterableSource` with the output ports of ``original``."""
+def fed_type(original: type[Node], items: Iterable[Any]) -> type[IterableSource]:
+    """An :class:`IterableSource` with the output ports of ``original``, yielding ``items``."""
     ports = {name: Output(port.type, description=port.description)
              for name, port in original.output_ports.items()}
     return type(f"Fed{original.__name__}", (IterableSource,),
-                {**ports, "type_name": f"{original.type_name} (fed from Python)",
+                {**ports, "items": items, "type_name": f"{original.type_name} (fed from Python)",
                  "__doc__": f"{original.type_name}'s packets, fed from a Python iterable."})
 
 
@@ -85,6 +84,22 @@ class RunResult:
     packets: dict[str, dict[int, Any]] = field(default_factory=dict)
     report: list[str] = field(default_factory=list)
     written: list[Path] = field(default_factory=list)
+
+    def add(self, timestamp: int, outputs: dict[str, Any]) -> None:
+        """Record one timestamp's graph outputs (those requested)."""
+        self.timestamps.append(timestamp)
+        for name, got in self.packets.items():
+            if name in outputs:
+                got[timestamp] = outputs[name]
+
+    def add_streams(self, streams: dict[str, Any]) -> None:
+        """Record a batch run's output streams (those requested)."""
+        stamps: set[int] = set()
+        for name, got in self.packets.items():
+            stream = streams[name]
+            got.update(zip(stream.timestamps, stream.values, strict=True))
+            stamps.update(stream.timestamps)
+        self.timestamps = sorted(stamps)
 
     def values(self, name: str) -> list[Any]:
         """The packets of output ``name`` in timestamp order (timestamps without one skipped)."""
@@ -174,47 +189,27 @@ def run(graph: str | Path, inputs: dict[str, Any] | None = None, set: list[str] 
         compiled = _cut_to(spec, compiled, wanted, registry)
     _check_unset_inputs(spec, compiled, {*sources})
     if out_dir is None:
-        return _execute(compiled, wanted, sources, RunContext(None, mode), mode)
-    folder = Path(out_dir)
-    with claim(folder, replace):
-        run_context = RunContext(folder, mode)
-        started = now()
-        result, status, error = None, "failed", None
-        try:
-            result = _execute(compiled, wanted, sources, run_context, mode)
-            status = "ok"
-            return result
-        except Exception as exc:
-            error = str(exc)
-            raise
-        finally:
-            write_manifest(folder / "manifest.json", build_manifest(
-                compiled, mode, started, status, error, {}, run_context.written, None, folder,
-                run_context.report, run_context.discarded))
+        return _in_memory(compiled, wanted, mode)
+    result = RunResult(packets={name: {} for name in wanted})
+    outcome = run_graph(compiled, out_dir, mode, progress=False, replace=replace,
+                        on_outputs=lambda ts, outs: result.add(ts, outs))
+    if outcome.exception is not None:
+        raise outcome.exception
+    if outcome.batch is not None:
+        result.add_streams(outcome.batch.outputs)
+    result.report, result.written = outcome.report, outcome.written
+    return result
 
 
-def _execute(graph: CompiledGraph, wanted: list[str], sources: dict[str, Iterable[Any]],
-             run_context: RunContext, mode: str) -> RunResult:
-    result = RunResult(packets={name: {} for name in wanted}, report=run_context.report,
-                       written=run_context.written)
+def _in_memory(graph: CompiledGraph, wanted: list[str], mode: str) -> RunResult:
+    """Run without a folder: no files, no manifest; outputs collected."""
+    run_context = RunContext(None, mode)
+    result = RunResult(packets={name: {} for name in wanted}, report=run_context.report)
     if mode == "stream":
-        runner = StreamRunner(graph, run_context, Profiler("stream"))
-        _feed(runner.instances, graph, sources, run_context)
-        for ts, outs in runner.run():
-            result.timestamps.append(ts)
-            for name in wanted:
-                if name in outs:
-                    result.packets[name][ts] = outs[name]
-        return result
-    runner = BatchRunner(graph, run_context, Profiler("batch"))
-    _feed(runner.instances, graph, sources, run_context)
-    batch = runner.run()
-    stamps: set[int] = set()
-    for name in wanted:
-        stream = batch.outputs[name]
-        result.packets[name] = dict(zip(stream.timestamps, stream.values, strict=True))
-        stamps.update(stream.timestamps)
-    result.timestamps = sorted(stamps)
+        for ts, outs in StreamRunner(graph, run_context, Profiler("stream")).run():
+            result.add(ts, outs)
+    else:
+        result.add_streams(BatchRunner(graph, run_context, Profiler("batch")).run().outputs)
     return result
 
 
@@ -233,18 +228,12 @@ def _feed_types(spec: Any, sources: dict[str, Iterable[Any]], registry: Registry
             problems.append(Problem(Location(spec.file), f"'{nid}' in sources is not a source node of "
                                     "the graph", hint="sources: " + ", ".join(names)))
             continue
-        fed = fed_type(original)
+        fed = fed_type(original, sources[nid])
         extra[fed.type_name] = fed
         node.type, node.params = fed.type_name, {}
     if problems:
         raise GraphInvalid(problems)
     return OverlayRegistry(registry, extra)
-
-
-def _feed(instances: dict, graph: CompiledGraph, sources: dict[str, Iterable[Any]],
-          run_context: RunContext) -> None:
-    for nid, items in sources.items():
-        instances[nid].items = items
 
 
 def _cut_to(spec: Any, graph: CompiledGraph, wanted: list[str], registry: Registry) -> CompiledGraph:
@@ -260,8 +249,7 @@ def _cut_to(spec: Any, graph: CompiledGraph, wanted: list[str], registry: Regist
 
 def _check_unset_inputs(spec: Any, graph: CompiledGraph, replaced: set[str]) -> None:
     """Required inputs left unset (allowed for replaced sources) must not reach another node."""
-    unset = {f"<{name}>": name for name, decl in spec.inputs.items()
-             if decl.required and name not in spec.input_values}
+    unset = spec.unset_inputs()
     if not unset:
         return
     problems = []

@@ -76,6 +76,7 @@ class BatchRunner:
         self.strict = strict
         self.stop = stop
         self.spill_folder = self.run_context.out_dir
+        self.slots = slot_map(graph)
         self.instances: dict[str, Node] = instantiate(graph, self.run_context)
         self.units = self._units()
         self.keys: dict[str, str] = {}
@@ -220,7 +221,7 @@ class BatchRunner:
     def _run_whole(self, node: Node, streams: dict[tuple[str, str], Stream],
                    all_ts: list[int]) -> dict[tuple[str, str], Stream]:
         cn = self.graph.nodes[node.id]
-        slots = slot_map(self.graph)
+        slots = self.slots
         rule = InputRule(self.graph, node.id, slots)
         lookups = [(slots[(e.src, e.src_port)], StreamLookup(streams[(e.src, e.src_port)]))
                    for e in cn.inputs.values()]
@@ -277,7 +278,7 @@ class BatchRunner:
     def _run_loop(self, unit: list[str], streams: dict[tuple[str, str], Stream],
                   all_ts: list[int]) -> dict[tuple[str, str], Stream]:
         g = self.graph
-        slots = slot_map(g)
+        slots = self.slots
         stepper = Stepper(g, self.instances, unit, slots, self.profiler, self.strict)
         members = set(unit)
         external = {(e.src, e.src_port) for nid in unit for e in g.nodes[nid].inputs.values()

@@ -51,8 +51,7 @@ def check_file(path: Path, inputs: dict[str, Any] | None = None, overrides: list
 def _check_graph(path: Path, inputs: dict[str, Any] | None, overrides: list[str] | None,
                  allow_any_include: bool, registry: Registry) -> Checked:
     spec = load_spec(path, inputs, overrides, require_inputs=False, allow_any_include=allow_any_include)
-    unset = {f"<{name}>": name for name, decl in spec.inputs.items()
-             if decl.required and name not in (inputs or {})}
+    unset = spec.unset_inputs()
     try:
         graph = compile_graph(spec, registry)
         summary = (f"ok ({len(graph.nodes)} nodes, {len(graph.edges)} edges, {len(graph.sources)} "

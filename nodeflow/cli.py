@@ -30,10 +30,10 @@ from nodeflow.describe import describe_all, describe_markdown, describe_text
 from nodeflow.draw import to_dot, to_mermaid, to_png
 from nodeflow.errors import (
     EXIT_INTERRUPTED,
-    EXIT_INVALID,
     EXIT_OK,
     EXIT_RUNTIME,
     NodeflowError,
+    UsageError,
     is_message,
     suggest,
 )
@@ -46,10 +46,6 @@ from nodeflow.spec import load_spec
 from nodeflow.sweep import load_sweep
 
 COMMAND_ENTRY_POINTS = "nodeflow.commands"
-
-
-class UsageError(NodeflowError):
-    exit_code = EXIT_INVALID
 
 
 def _pairs(items: list[str], flag: str) -> dict[str, str]:

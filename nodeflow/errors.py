@@ -69,6 +69,12 @@ class GraphInvalid(NodeflowError):
         super().__init__(f"{n} problem{'s' if n != 1 else ''} in the graph:\n{lines}")
 
 
+class UsageError(NodeflowError):
+    """The command line asks for something that cannot be (a bad option, a missing extra): exit 2."""
+
+    exit_code = EXIT_INVALID
+
+
 class UserError(NodeflowError):
     """An expected condition a node reports as a message (no face, unreadable file).
 

@@ -25,7 +25,7 @@ from typing import Any
 from tqdm import tqdm
 
 from nodeflow.cache import Cache, file_token
-from nodeflow.errors import EXIT_INVALID, EXIT_RUNTIME, GraphInvalid, NodeflowError
+from nodeflow.errors import EXIT_INVALID, EXIT_RUNTIME, GraphInvalid, NodeflowError, UsageError
 from nodeflow.graph import load_graph
 from nodeflow.runs import combined_exit_code, run_graph
 from nodeflow.signals import Interrupted, finalising, handling_signals, stop_requested
@@ -133,12 +133,6 @@ def _count_attempt(folder: Path) -> int:
     return attempt
 
 
-class MissingExtra(NodeflowError):
-    """An optional dependency a command line option needs is not installed (exit 2)."""
-
-    exit_code = EXIT_INVALID
-
-
 class LocalExecutor:
     """Runs the tasks one after the other in this process."""
 
@@ -168,8 +162,8 @@ class DaskExecutor:
             import dask
             from distributed import Client, LocalCluster
         except ImportError as exc:
-            raise MissingExtra("--executor dask needs dask.distributed, an optional dependency: "
-                               "pip install 'nodeflow-capture[dask]' (or pip install distributed)") from exc
+            raise UsageError("--executor dask needs dask.distributed, an optional dependency: "
+                             "pip install 'nodeflow-capture[dask]' (or pip install distributed)") from exc
         self._cluster = None
         self._futures: dict[Any, Task] = {}
         if address is None:

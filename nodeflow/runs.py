@@ -57,13 +57,15 @@ class RunOutcome:
     report: list[str] = field(default_factory=list)
     timestamps: int = 0
     discarded: list[tuple[Path, str]] = field(default_factory=list)
+    exception: BaseException | None = None
 
 
 def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
               cache: Cache | None = None, progress: bool | None = None,
               strict: bool = False, profile_json: bool = False,
               threads: int | None = 1, replace: bool = False,
-              allow_outside: bool = False, stop: Callable[[], bool] | None = None) -> RunOutcome:
+              allow_outside: bool = False, stop: Callable[[], bool] | None = None,
+              on_outputs: Callable[[int, dict[str, Any]], None] | None = None) -> RunOutcome:
     """Run ``graph`` into ``out_dir`` and write its manifest.
 
     Parameters
@@ -95,12 +97,15 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     stop : callable, optional
         Asked before every timestamp (stream mode) or node (batch mode); True
         ends the run as interrupted, like Ctrl-C (a batch stopping its clips).
+    on_outputs : callable, optional
+        Stream mode: called with each timestamp and the graph outputs present
+        at it (batch mode returns them in ``outcome.batch``).
 
     Returns
     -------
     RunOutcome
         ``status`` is ``"ok"``, ``"failed"`` or ``"interrupted"``; errors are
-        caught and described, never raised.
+        caught and described (the exception kept in ``exception``), never raised.
 
     Raises
     ------
@@ -110,12 +115,13 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     out_dir = Path(out_dir)
     with claim(out_dir, replace) as _, handling_signals():
         return _run_claimed(graph, out_dir, mode, cache, progress, strict, profile_json, threads,
-                            allow_outside, stop)
+                            allow_outside, stop, on_outputs)
 
 
 def _run_claimed(graph: CompiledGraph, out_dir: Path, mode: str, cache: Cache | None,
                  progress: bool | None, strict: bool, profile_json: bool, threads: int | None,
-                 allow_outside: bool, stop: Callable[[], bool] | None) -> RunOutcome:
+                 allow_outside: bool, stop: Callable[[], bool] | None,
+                 on_outputs: Callable[[int, dict[str, Any]], None] | None) -> RunOutcome:
     run = RunContext(out_dir, mode, allow_outside=allow_outside)
     profiler = Profiler(mode)
     started = now()
@@ -126,11 +132,12 @@ def _run_claimed(graph: CompiledGraph, out_dir: Path, mode: str, cache: Cache | 
     try:
         with limiter:
             if mode == "stream":
-                _stream(graph, run, profiler, strict, progress, outcome, stop)
+                _stream(graph, run, profiler, strict, progress, outcome, stop, on_outputs)
             else:
                 outcome.batch = BatchRunner(graph, run, profiler, cache, strict, stop).run()
                 cache_status = outcome.batch.status
     except KeyboardInterrupt as exc:
+        outcome.exception = exc
         signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
         outcome.status = "interrupted"
         outcome.exit_code = Interrupted(signum).exit_code
@@ -138,6 +145,7 @@ def _run_claimed(graph: CompiledGraph, out_dir: Path, mode: str, cache: Cache | 
                          "the outputs written so far are kept")
     except NodeflowError as exc:
         outcome.status, outcome.exit_code, outcome.error = "failed", exc.exit_code, str(exc)
+        outcome.exception = exc
     finally:
         with finalising():
             run.commit()
@@ -153,14 +161,17 @@ def _run_claimed(graph: CompiledGraph, out_dir: Path, mode: str, cache: Cache | 
 
 
 def _stream(graph: CompiledGraph, run: RunContext, profiler: Profiler, strict: bool,
-            progress: bool | None, outcome: RunOutcome, stop: Callable[[], bool] | None) -> None:
+            progress: bool | None, outcome: RunOutcome, stop: Callable[[], bool] | None,
+            on_outputs: Callable[[int, dict[str, Any]], None] | None) -> None:
     """Stream the graph with a progress bar; the runner is closed however the loop ends."""
     runner = StreamRunner(graph, run, profiler, strict)
     bar = tqdm(total=runner.total(), unit="frame", desc=graph.spec.name,
                disable=None if progress is None else not progress, leave=False)
     frames = runner.run()
     try:
-        for _ in frames:
+        for ts, outs in frames:
+            if on_outputs is not None:
+                on_outputs(ts, outs)
             bar.update()
             if stop is not None and stop():
                 raise Interrupted()

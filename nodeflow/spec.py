@@ -157,6 +157,11 @@ class GraphSpec:
     overrides: list[str] = field(default_factory=list)
     includes: dict[str, list[str]] = field(default_factory=dict)
 
+    def unset_inputs(self) -> dict[str, str]:
+        """Required inputs given no value (``require_inputs=False``): their placeholder → name."""
+        return {f"<{name}>": name for name, decl in self.inputs.items()
+                if decl.required and self.input_values.get(name) == f"<{name}>"}
+
     def as_dict(self) -> dict[str, Any]:
         """The graph after includes, substitution and overrides, as plain data."""
         nodes = {}

@@ -22,6 +22,8 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 SPILL_BYTES = 64 * 1024
 
 
@@ -59,6 +61,9 @@ class SpilledValues(Sequence):
         return view
 
     def append(self, value: Any) -> None:
+        if value is None or (isinstance(value, np.ndarray) and value.nbytes < SPILL_BYTES):
+            self._items.append(value)
+            return
         data = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
         if len(data) < SPILL_BYTES:
             self._items.append(value)

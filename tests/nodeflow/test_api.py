@@ -68,3 +68,17 @@ def test_with_out_dir_every_node_runs_and_writes_there(write, registry, tmp_path
     assert len((out / "rows.csv").read_text().splitlines()) == 4
     assert result.written == [out / "rows.csv"]
     assert json.loads((out / "manifest.json").read_text())["status"] == "ok"
+
+
+def test_an_unset_input_a_kept_node_needs_is_refused_even_with_sources(write, registry, tmp_path):
+    graph = write("""
+        inputs:
+          count: {required: true}
+          name: {required: true}
+        nodes:
+          src: {type: Counter, params: {count: "${count}"}}
+          csv: {type: CsvWriter, params: {path: "${name}"}, inputs: {x: src.value}}
+        outputs: {y: src.value}
+    """)
+    with pytest.raises(GraphInvalid, match="input 'name' is required"):
+        run(graph, sources={"src": [np.array([1.0])]}, out_dir=tmp_path / "out", registry=registry)
