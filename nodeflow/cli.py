@@ -106,7 +106,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_cache_args(run)
     run.add_argument("--strict", action="store_true", help="type-check every packet")
     run.add_argument("--threads", type=int, default=1, metavar="N",
-                     help="BLAS/OpenMP threads during the run (default 1; 0 = the libraries' default)")
+                     help="native threads during the run: BLAS/OpenMP and the pools packages register "
+                          "(OpenCV's); default 1, 0 = the libraries' default")
     run.add_argument("--force", action="store_true",
                      help="replace an earlier run in the output folder (its files are removed first)")
     run.add_argument("--allow-outside", action="store_true",

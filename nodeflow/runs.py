@@ -14,12 +14,10 @@ import glob
 import json
 import signal
 from collections.abc import Callable
-from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from nodeflow import jsonfile
@@ -40,6 +38,7 @@ from nodeflow.profile import Profiler
 from nodeflow.registry import REGISTRY, Registry
 from nodeflow.signals import Interrupted, finalising, handling_signals
 from nodeflow.stream import StreamRunner
+from nodeflow.threads import limit_threads
 from nodeflow.validate import CompiledGraph
 
 
@@ -85,10 +84,11 @@ def run_graph(graph: CompiledGraph, out_dir: str | Path, mode: str = "stream",
     profile_json : bool
         Also write the profile as ``profile.json``.
     threads : int or None
-        Threads of the BLAS / OpenMP libraries during the run (via
-        threadpoolctl). 1 by default: nodes work on small arrays, where extra
-        BLAS threads only contend for the cores (3x slower seen on 2 cores),
-        and many-clip runs parallelise over clips instead. None leaves them.
+        Threads of the BLAS / OpenMP libraries (via threadpoolctl) and of the
+        pools registered in :mod:`nodeflow.threads` (OpenCV's) during the run.
+        1 by default: nodes work on small arrays, where extra threads only
+        contend for the cores (3x slower seen on 2 cores), and many-clip runs
+        parallelise over clips instead. None leaves them.
     replace : bool
         Replace an earlier run in ``out_dir`` (its files are removed first)
         instead of refusing.
@@ -128,9 +128,8 @@ def _run_claimed(graph: CompiledGraph, out_dir: Path, mode: str, cache: Cache | 
     outcome = RunOutcome("ok", EXIT_OK, out_dir, profiler=profiler, written=run.written,
                          report=run.report)
     cache_status = None
-    limiter = threadpool_limits(limits=threads) if threads is not None else nullcontext()
     try:
-        with limiter:
+        with limit_threads(threads):
             if mode == "stream":
                 _stream(graph, run, profiler, strict, progress, outcome, stop, on_outputs)
             else:

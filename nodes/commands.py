@@ -15,9 +15,9 @@ from nodeflow_capture.asm.evaluate import THRESHOLD, evaluate_faces, summarise, 
 from nodeflow_capture.asm.model_file import DEFAULT_MODEL, ASMModel, SearchSettings
 from nodeflow_capture.asm.train import train_asm
 from nodeflow_capture.shared_data import shared_data_dir
-from threadpoolctl import threadpool_limits
 
 from nodeflow.errors import EXIT_INVALID, EXIT_OK, UserError
+from nodeflow.threads import limit_threads
 
 
 def _default_faces() -> Path | None:
@@ -63,7 +63,7 @@ def _train(args: argparse.Namespace) -> int:
         raise UserError(f"--out {args.out} is the shipped model; write a new model elsewhere and use it "
                         "with --model (or a node's params.model)")
     data = _need_data(args.data)
-    with threadpool_limits(1):
+    with limit_threads(1):
         model = train_asm(data, SearchSettings(), args.variance, max_faces=args.max_faces,
                           progress=not args.no_progress)
     model.save(args.out)
@@ -89,7 +89,7 @@ def _eval(args: argparse.Namespace) -> int:
     if not faces:
         print(f"error: none of the model's validation faces are in {data}", file=sys.stderr)
         return EXIT_INVALID
-    with threadpool_limits(1):
+    with limit_threads(1):
         results = evaluate_faces(model, faces, progress=not args.no_progress)
     summary = summarise(results)
     written = write_report(results, summary, args.out)
