@@ -121,7 +121,8 @@ class LMMeshTracker(Node):
                 or len(prev_vertices) != mesh.n_vertices:
             self._model = MeshModel(mesh)
             self._smoothness = self._model.smoothness(p.smoothness)
-            self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step, p.min_gradient)
+            self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step,
+                                         p.min_gradient, p.max_pixels)
             if p.reference == "keyframes":
                 self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
                 self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
@@ -141,7 +142,8 @@ class LMMeshTracker(Node):
         if p.reference in ("first", "both"):
             refs.append(self._first)
         if p.reference in ("previous", "both") and prev_frame is not None:
-            refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step, p.min_gradient))
+            refs.append(make_reference(prev_frame, x_prev, mesh.triangles, p.pixel_step,
+                                       p.min_gradient, p.max_pixels))
         if p.reference == "keyframes":
             refs.append(self._keyframes.closest(starts[0][mesh.feature_index]))
         if anchor is not None and len(anchor) != len(mesh.feature_index):
@@ -158,7 +160,7 @@ class LMMeshTracker(Node):
         self._before_prev = x_prev
         if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):
             self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,
-                                                         p.min_gradient), x[mesh.feature_index])
+                                                         p.min_gradient, p.max_pixels), x[mesh.feature_index])
         pixels = sum(len(r.intensity) for r in refs)
         out = {"vertices": x.astype(np.float32), "residual": cost / max(pixels, 1)}
         if seen is not None:

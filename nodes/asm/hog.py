@@ -42,12 +42,15 @@ def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int,
     mag, theta = cv2.cartToPolar(gu.reshape(n, -1), gv.reshape(n, -1))
     pos = theta.reshape(gu.shape) * np.float32(bins / (2 * np.pi))
     floor = np.floor(pos)
-    frac = (pos - floor).astype(np.float32)
-    low = floor.astype(np.intp) % bins
-    mag = mag.reshape(gu.shape)
-    slots = np.concatenate([(base + low).ravel(), (base + (low + 1) % bins).ravel()])
-    weights = np.concatenate([(mag * (1 - frac)).ravel(), (mag * frac).ravel()])
-    hist = np.bincount(slots, weights, minlength=n * cells * cells * bins).astype(np.float32).reshape(n, -1)
+    upper = (pos - floor) * mag.reshape(gu.shape)  # the vote of the next bin; the rest goes to this one
+    low = floor.astype(np.intp)
+    low[low >= bins] = 0  # theta rounded up to 2π
+    high = low + 1
+    high[high == bins] = 0
+    size = n * cells * cells * bins
+    hist = (np.bincount((base + low).ravel(), (mag.reshape(gu.shape) - upper).ravel(), minlength=size)
+            + np.bincount((base + high).ravel(), upper.ravel(), minlength=size))
+    hist = hist.astype(np.float32).reshape(n, -1)
     hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6
     np.minimum(hist, 0.2, out=hist)
     hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6

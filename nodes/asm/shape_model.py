@@ -9,6 +9,7 @@ profile models were trained at".
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -136,15 +137,40 @@ class ShapeModel:
         bound = self.limit * np.sqrt(self.variances)
         return np.clip(b, -bound, bound)
 
+    @cached_property
+    def _complex(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The model as complex numbers x + iy: mean (N,), modes (N, K), their adjoint (K, N), bounds (K,)."""
+        modes = self.modes[0::2] + 1j * self.modes[1::2]
+        return (self.mean[:, 0] + 1j * self.mean[:, 1], modes, modes.conj().T.copy(),
+                self.limit * np.sqrt(self.variances))
+
     def fit(self, target: np.ndarray, weights: np.ndarray | None = None, b: np.ndarray | None = None,
             iterations: int = 4) -> tuple[Similarity, np.ndarray]:
-        """Pose and constrained parameters whose shape best matches image points ``target`` (N, 2)."""
-        b = np.zeros(self.n_modes) if b is None else b
-        pose = align_similarity(self.shape(b), target, weights)
-        for _ in range(iterations):
-            pose = align_similarity(self.shape(b), target, weights)
-            b = self.constrain(self.params(pose.invert(target)))
-        return pose, b
+        """Pose and constrained parameters whose shape best matches image points ``target`` (N, 2).
+
+        Alternates :func:`align_similarity` of the model's shape onto the target
+        and the constrained parameters of the target brought into the model
+        frame, ``iterations`` times; computed on complex numbers (a similarity is
+        ``z -> a z + t``), which gives the same numbers with far fewer array calls.
+        """
+        mean, modes, adjoint, bound = self._complex
+        t = np.asarray(target, np.float64) @ np.array([1.0, 1j])
+        w = None if weights is None else np.asarray(weights, np.float64) / np.sum(weights)
+        centre_t = t.mean() if w is None else w @ t
+        t0 = t - centre_t
+        b = np.zeros(self.n_modes) if b is None else np.asarray(b, np.float64)
+        for step in range(max(iterations, 1)):
+            shape = mean + modes @ b
+            centre_s = shape.mean() if w is None else w @ shape
+            s0 = shape - centre_s
+            if w is None:
+                a = (s0.conj() @ t0) / max(float((s0.real**2 + s0.imag**2).sum()), 1e-12)
+            else:
+                a = (w * s0.conj()) @ t0 / max(float(w @ (s0.real**2 + s0.imag**2)), 1e-12)
+            shift = centre_t - a * centre_s
+            if step < iterations:
+                b = np.clip((adjoint @ ((t - shift) / a - mean)).real, -bound, bound)
+        return Similarity(float(abs(a)), float(np.angle(a)), np.array([shift.real, shift.imag])), b
 
     def moved_pose(self, pose: Similarity, move: np.ndarray) -> Similarity:
         """``pose`` changed by a relative move (4,): log scale, angle (rad), shift in posed mean radii."""

@@ -52,6 +52,8 @@ class LMParams(BaseModel):
     photometric: bool = Field(True, description="fit a global gain and bias per frame")
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
+    max_pixels: int = Field(10000, ge=0, description="most reference pixels: a larger face is sampled "
+                            "more sparsely, so its cost per frame stays bounded (0: no limit)")
     tolerance: float = Field(0.05, gt=0, description="stop when no vertex moves more than this, px")
     min_gradient: float = Field(0.0, ge=0, description="use only reference pixels with a gradient of "
                                 "at least this, gray levels/px (flat pixels add cost, little information)")
@@ -145,22 +147,34 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     term = DATA_TERMS[params.data_term] if term is None else term
     smooth, trace = model.smoothness(params.smoothness) if smoothness is None else smoothness
 
-    def evaluate(pos: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+    def evaluate(pos: np.ndarray, derivatives: bool = True
+                 ) -> tuple[float, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """Cost, gradient, Hessian bands and visibility at ``pos``; without ``derivatives`` (the last
+        candidate, whose cost alone decides) the gradient and bands are None when the data term
+        gives its trace without them."""
         cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, params.photometric,
-                                              params.robust, occlusion, prior)
-        bands = model.blocks_to_bands(blocks)
+                                              params.robust, occlusion, prior, derivatives)
+        if grad is None:
+            bands, curvature = None, blocks / model.n  # the mean of the Hessian's diagonal
+        else:
+            bands = model.blocks_to_bands(blocks)
+            curvature = float(bands[u].mean())
         if params.lam > 0:
-            scale = params.lam * max(float(bands[u].mean()), 1e-12) / trace
+            scale = params.lam * max(curvature, 1e-12) / trace
             sc, sg, sh = smooth(pos, x_prev, params.eps)
-            cost, grad, bands = cost + scale * sc, grad + scale * sg, bands + scale * sh
+            cost = cost + scale * sc
+            if bands is not None:
+                grad, bands = grad + scale * sg, bands + scale * sh
         nonlocal anchor_scale
         if anchor_scale < 0:
-            anchor_scale = params.anchor_weight * max(float(bands[u].mean()), 1e-12)
+            anchor_scale = params.anchor_weight * max(curvature, 1e-12)
         if anchor_scale:
             ac, ag, adiag = anchor_term(model, pos, anchor, slack, width, anchor_weights)
-            cost, grad = cost + anchor_scale * ac, grad + anchor_scale * ag
-            bands = bands.copy()
-            bands[u, model.rank] += anchor_scale * adiag
+            cost = cost + anchor_scale * ac
+            if bands is not None:
+                grad = grad + anchor_scale * ag
+                bands = bands.copy()
+                bands[u, model.rank] += anchor_scale * adiag
         return cost, grad, bands, seen
 
     anchor_scale, width, slack = 0.0, 1.0, 0.0
@@ -185,7 +199,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         occlusion = (params.occlusion, residual_scale(refs, stack, x, params.photometric, prior))
     cost, grad, bands, seen = evaluate(x)
     mu = 1e-3
-    for _ in range(params.iterations):
+    for iteration in range(params.iterations):
         diag = bands[u]
         floor = 1e-9 * max(float(diag.max()), 1.0)
         damped = bands.copy()
@@ -194,7 +208,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if params.fold_free:
             step = limit_step(x, step, triangles, areas, ratio)
         candidate = x + step
-        new_cost, new_grad, new_bands, new_seen = evaluate(candidate)
+        new_cost, new_grad, new_bands, new_seen = evaluate(candidate, iteration < params.iterations - 1)
         if new_cost < cost:
             x, cost, grad, bands, seen = candidate, new_cost, new_grad, new_bands, new_seen
             mu = max(mu * 0.3, 1e-7)

@@ -53,8 +53,9 @@ class MeshModel:
         self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
         self.umbrella_bands = self.to_bands(self.umbrella_h)
         self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t)
-        self.harmonic_h = (self.harmonic.T @ self.harmonic
-                           + self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
+        self.interior_h = (self.harmonic.T @ self.harmonic).tocsr()
+        self.boundary_h = (self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
+        self.harmonic_h = (self.interior_h + self.boundary_h).tocsr()
         self.harmonic_bands = self.to_bands(self.harmonic_h)
         self.harmonic_trace = float(self.harmonic_h.diagonal().mean())
         self.reference_areas = signed_areas(v, t)
@@ -102,9 +103,20 @@ class MeshModel:
         return flat.reshape(self.bandwidth + 1, self.n)
 
     def solve(self, bands: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-        """Solve the SPD system in band storage for ``rhs`` in natural order (banded Cholesky)."""
-        x = solveh_banded(bands, rhs[self.order], check_finite=False)
-        out = np.empty_like(x)
+        """Solve the SPD system in band storage for ``rhs`` in natural order (banded Cholesky).
+
+        In single precision (twice as fast; an LM step needs a few digits, and
+        the step's cost is checked in double precision), in double where the
+        single-precision factorisation fails. Returns float64.
+        """
+        ordered = rhs[self.order]
+        try:
+            x = solveh_banded(bands.astype(np.float32), ordered.astype(np.float32), check_finite=False)
+        except np.linalg.LinAlgError:
+            x = solveh_banded(bands, ordered, check_finite=False)
+        if not np.isfinite(x).all():
+            x = solveh_banded(bands, ordered, check_finite=False)
+        out = np.empty(len(x), np.float64)
         out[self.order] = x
         return out
 
@@ -115,16 +127,17 @@ class MeshModel:
         Returns cost, gradient (n,) and Gauss–Newton Hessian (band storage) at
         (V, 2) positions; ``eps`` is unused (the signature of every form).
         """
-        r1 = self.harmonic @ (x - self.mesh.vertices).ravel()
-        r2 = self.boundary_umbrella @ (x - x_prev).ravel()
-        grad = self.harmonic.T @ r1 + self.boundary_umbrella.T @ r2
-        return float(r1 @ r1 + r2 @ r2), grad, self.harmonic_bands
+        d1 = (x - self.mesh.vertices).ravel()
+        d2 = (x - x_prev).ravel()
+        g1, g2 = self.interior_h @ d1, self.boundary_h @ d2  # the operators' normal matrices: no transposes
+        return float(d1 @ g1 + d2 @ g2), g1 + g2, self.harmonic_bands
 
     def smooth_vector(self, x: np.ndarray, x_prev: np.ndarray,
                       eps: float) -> tuple[float, np.ndarray, np.ndarray]:
         """E_smooth ``vector``: the umbrella form of eq. 4 on the motion from ``x_prev``."""
-        r = self.umbrella @ (x - x_prev).ravel()
-        return float(r @ r), self.umbrella.T @ r, self.umbrella_bands
+        d = (x - x_prev).ravel()
+        grad = self.umbrella_h @ d
+        return float(d @ grad), grad, self.umbrella_bands
 
     def smooth_eq4(self, x: np.ndarray, x_prev: np.ndarray,
                    eps: float) -> tuple[float, np.ndarray, np.ndarray]:

@@ -144,23 +144,28 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     """
     p = params
     h, n = state.particles.shape[:2]
-    parts = state.particles.copy()
-    parts[..., 2:] *= p.velocity_damping
-    parts[..., :2] += parts[..., 2:] + rng.normal(0, p.position_noise, (h, n, 2))
-    parts[..., 2:] += rng.normal(0, p.velocity_noise, (h, n, 2))
+    noise = rng.standard_normal((h, n, 4))
+    noise[..., :2] *= p.position_noise
+    noise[..., 2:] *= p.velocity_noise
+    parts = np.empty_like(state.particles)
+    parts[..., 2:] = state.particles[..., 2:] * p.velocity_damping
+    parts[..., :2] = state.particles[..., :2] + parts[..., 2:] + noise[..., :2]
+    parts[..., 2:] += noise[..., 2:]
+    xy = parts[..., :2]
     z = np.asarray(measurement, np.float64)
     conf = np.ones(h) if confidence is None else np.clip(np.asarray(confidence, np.float64), 0.02, 1)
     sigma = p.measurement_sigma / np.sqrt(conf)
-    prior = (state.weights[..., None] * parts[..., :2]).sum(axis=1)
+    prior = np.einsum("hp,hpk->hk", state.weights, xy)
     maps, origin = ncc_maps(gray, state.templates, prior, p.search_radius)
-    ncc = lookup(maps, origin, parts[..., :2])
-    d2 = ((parts[..., :2] - z[:, None]) ** 2).sum(-1)
-    log_w = np.log(state.weights + 1e-300) + p.sharpness * (ncc - 1) - 0.5 * d2 / sigma[:, None] ** 2
+    ncc = lookup(maps, origin, xy)
+    offset = xy - z[:, None]
+    d2 = np.einsum("hpk,hpk->hp", offset, offset)
+    log_w = np.log(state.weights + 1e-300) + p.sharpness * (ncc - 1) - (0.5 / sigma[:, None] ** 2) * d2
     log_w -= log_w.max(axis=1, keepdims=True)
     w = np.exp(log_w)
     w /= w.sum(axis=1, keepdims=True)
-    estimate = (w[..., None] * parts[..., :2]).sum(axis=1)
-    ess = 1.0 / (w**2).sum(axis=1)
+    estimate = np.einsum("hp,hpk->hk", w, xy)
+    ess = 1.0 / np.einsum("hp,hp->h", w, w)
     low = ess < p.resample_threshold * n
     if low.any():
         idx = systematic_resample(w[low], rng)

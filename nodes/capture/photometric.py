@@ -79,7 +79,8 @@ class Reference:
     prepared here once: ``sum_matrix`` (F, N) sums pixels per triangle,
     ``bary_matrix`` (3F, N) weights them by β_k, ``pair_matrix`` (6F, N) by
     β_k β_m (k ≤ m); ``triangle_scale`` is 1 / the mean pixel count of the
-    covered triangles (the triangle-sum residuals' scale).
+    covered triangles (the triangle-sum residuals' scale); ``bary_square``
+    (N,) is Σ_k β_k² per pixel (what a pixel adds to the Hessian's trace).
     """
 
     table: PixelTable
@@ -88,12 +89,21 @@ class Reference:
     bary_matrix: sp.csr_matrix
     pair_matrix: sp.csr_matrix
     triangle_scale: float
+    bary_square: np.ndarray
 
 
 def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
-                   step: int = 1, min_gradient: float = 0.0) -> Reference:
-    """The reference pixels of a mesh on a frame, keeping those with |∇I| ≥ ``min_gradient``."""
+                   step: int = 1, min_gradient: float = 0.0, max_pixels: int = 0) -> Reference:
+    """The reference pixels of a mesh on a frame, keeping those with |∇I| ≥ ``min_gradient``.
+
+    Every ``step``-th pixel in x and y; with ``max_pixels`` > 0 the step grows
+    until at most about that many are kept, so the per-frame cost of a large
+    face (a close-up, a high-resolution camera) stays that of a smaller one.
+    """
     table = pixel_table(vertices, triangles, frame.shape, step)
+    if 0 < max_pixels < len(table.xy):
+        step = int(np.ceil(step * np.sqrt(len(table.xy) / max_pixels)))
+        table = pixel_table(vertices, triangles, frame.shape, step)
     ij = table.xy.astype(np.intp)
     if min_gradient > 0:
         gx, gy = frame.gradients
@@ -111,7 +121,8 @@ def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
                          shape=(6 * f, n))
     covered = table.counts[table.counts > 0]
     scale = 1.0 / max(float(covered.mean()), 1.0) if covered.size else 1.0
-    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair, scale)
+    return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair, scale,
+                     (b.astype(np.float64) ** 2).sum(axis=1))
 
 
 def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
@@ -185,6 +196,11 @@ def _pixel_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[
     return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), blocks
 
 
+def _pixel_trace(ref: Reference, g: np.ndarray) -> float:
+    """The trace of the per-pixel term's Gauss–Newton Hessian: Σ_pixels Σ_k β_k² |g|²."""
+    return float(ref.bary_square @ (g * g).sum(axis=1))
+
+
 def _sum_cost(ref: Reference, r: np.ndarray) -> float:
     rt = (ref.sum_matrix @ r) * ref.triangle_scale
     return float(rt @ rt)
@@ -223,6 +239,9 @@ class DataTerm:
     per_pixel : bool
         Whether its residuals are per pixel, so per-pixel robust weights
         (Huber) apply.
+    trace : callable (Reference, g (N, 2)) -> float, or None
+        The trace of its Hessian without the blocks (a cost-only evaluation
+        needs it to scale the smoothness); None: computed from the blocks.
     occlusion : bool
         Whether the per-triangle Cauchy weights of occlusion handling apply
         (they replace the cost with their own).
@@ -232,10 +251,11 @@ class DataTerm:
     terms: Callable[[Reference, np.ndarray, np.ndarray, int], tuple[np.ndarray, np.ndarray]]
     per_pixel: bool
     occlusion: bool
+    trace: Callable[[Reference, np.ndarray], float] | None = None
 
 
 DATA_TERMS: dict[str, DataTerm] = {
-    "per_pixel": DataTerm(_pixel_cost, _pixel_terms, per_pixel=True, occlusion=True),
+    "per_pixel": DataTerm(_pixel_cost, _pixel_terms, per_pixel=True, occlusion=True, trace=_pixel_trace),
     "triangle_sum": DataTerm(_sum_cost, _sum_terms, per_pixel=False, occlusion=False),
     "normalised": DataTerm(_normalised_cost, _normalised_terms, per_pixel=True, occlusion=False),
 }
@@ -264,8 +284,9 @@ def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, phot
 
 def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np.ndarray,
                term: DataTerm, photometric: bool, robust: float = 0.0,
-               occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None
-               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+               occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None,
+               derivatives: bool = True
+               ) -> tuple[float, np.ndarray | None, np.ndarray | float, np.ndarray | None]:
     """Cost, gradient (n,), per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions.
 
     ``occlusion`` = (c, σ) makes the per-pixel term robust per triangle: a
@@ -277,9 +298,12 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
     ``1 / (1 + z²/c²)`` is returned per triangle (F,) (the last reference's;
     None without ``occlusion``): the triangle's visibility. ``prior`` (F,)
     weighs the gain and bias fit (:func:`_photometric_residual`).
+    ``derivatives=False`` (a term with a ``trace``) skips the gradient
+    (None) and the blocks, and gives the Hessian's trace (float) in their place.
     """
     f = len(model.mesh.triangles)
-    cost, grad, blocks = 0.0, np.zeros(model.n), np.zeros((f, 6, 6))
+    derivatives = derivatives or term.trace is None
+    cost, grad, blocks, trace = 0.0, np.zeros(model.n), np.zeros((f, 6, 6)), 0.0
     visibility = None
     for ref in refs:
         s = stack.sample(ref.table.warp(x)).astype(np.float64)
@@ -298,8 +322,13 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
             scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
             w = np.sqrt(np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12)))
             g, r = g * w[:, None], r * w
+        cost += term.cost(ref, r) if robust_cost is None else robust_cost
+        if not derivatives:
+            trace += term.trace(ref, g)
+            continue
         gt, more = term.terms(ref, r, g, f)
         blocks += more
-        cost += term.cost(ref, r) if robust_cost is None else robust_cost
         grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
+    if not derivatives:
+        return cost, None, trace, visibility
     return cost, grad, blocks, visibility

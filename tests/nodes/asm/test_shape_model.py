@@ -48,6 +48,31 @@ def test_pdm_reconstructs_training_shapes_within_the_kept_variance():
     assert error < 0.15 * rms_radius(shapes[0])
 
 
+def test_the_fit_alternates_pose_and_constrained_parameters_as_written_out():
+    """ShapeModel.fit (complex arithmetic) equals the alternation spelled out with real arrays."""
+    rng = np.random.default_rng(5)
+    model, _ = ShapeModel.train(_shapes(rng), 40.0, 0.95, limit=2.0)
+
+    def spelled_out(target, weights, b, iterations):
+        b = np.zeros(model.n_modes) if b is None else b
+        pose = align_similarity(model.shape(b), target, weights)
+        for _ in range(iterations):
+            pose = align_similarity(model.shape(b), target, weights)
+            b = model.constrain(model.params(pose.invert(target)))
+        return pose, b
+
+    for trial in range(30):
+        target = _shapes(rng, n=1)[0] + rng.normal(0, 2, (20, 2))
+        weights = rng.uniform(0.1, 1.0, 20) if trial % 2 else None
+        b0 = rng.normal(size=model.n_modes) if trial % 3 == 0 else None
+        iterations = (4, 2, 1, 0)[trial % 4]
+        (p1, b1), (p2, b2) = spelled_out(target, weights, b0, iterations), model.fit(target, weights, b0,
+                                                                                    iterations)
+        np.testing.assert_allclose(b2, b1, atol=1e-9)
+        assert p2.scale == pytest.approx(p1.scale) and p2.angle == pytest.approx(p1.angle)
+        np.testing.assert_allclose(p2.shift, p1.shift, atol=1e-8)
+
+
 def test_constrain_limits_each_parameter_to_its_bound():
     model = ShapeModel(np.zeros((3, 2)), np.eye(6)[:, :2], np.array([4.0, 1.0]), limit=3.0)
     np.testing.assert_allclose(model.constrain(np.array([100.0, -100.0])), [6.0, -3.0])
