@@ -10,7 +10,9 @@ trajectories), drift (median error over the last tenth of the clip divided
 by the median error at frames 5–15; also the last frame's over frame 10's),
 and the error of the vertices far from every feature point (at least a
 quarter of the eye-corner distance away: cheeks, forehead), written to
-``metrics.json`` and reported. Without ground truth only jitter is computed.
+``metrics.json`` and reported, with the frames whose mesh has a folded (inverted)
+triangle (``folded_valid_frames``). Without ground truth only jitter and folds
+are computed.
 
 YAML::
 
@@ -24,7 +26,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from nodeflow_capture.capture.folds import folded
 from nodeflow_capture.evaluation.histogram import ErrorHistogram, drift, last_vs_frame10
+from nodeflow_capture.geometry import signed_areas
 from nodeflow_capture.io.run_folder import METRICS_JSON
 from nodeflow_capture.markup import load_markup
 from nodeflow_capture.types import CONFIDENCE, MESH, VERTICES, Mesh
@@ -57,6 +61,7 @@ class Metrics(Node):
         self._mesh: Mesh | None = None
         self._recent: list[np.ndarray] = []
         self._jitter_sum, self._jitter_n, self._frames = 0.0, 0, 0
+        self._folded, self._areas = 0, np.zeros(0)
         self._all, self._feat, self._far = ErrorHistogram(), ErrorHistogram(), ErrorHistogram()
         self._visible, self._hidden = ErrorHistogram(), ErrorHistogram()
         self._per_frame: list[float] = []
@@ -75,9 +80,12 @@ class Metrics(Node):
             return None
         if self._mesh is None:
             self._far_mask = self._far_vertices(mesh)
+        if mesh is not self._mesh:
+            self._areas = signed_areas(mesh.vertices, mesh.triangles)
         self._mesh = mesh
         self._frames += 1
         v = np.asarray(vertices, np.float64)
+        self._folded += int(folded(v, mesh.triangles, self._areas).any())
         self._recent = [*self._recent[-2:], v]
         if len(self._recent) == 3:
             a, b, c = self._recent
@@ -102,6 +110,7 @@ class Metrics(Node):
         """The figures of the run so far."""
         out: dict[str, Any] = {
             "frames": self._frames,
+            "folded_valid_frames": self._folded,
             "jitter_px": self._jitter_sum / self._jitter_n if self._jitter_n else float("nan"),
         }
         if self._per_frame:

@@ -82,6 +82,6 @@ report:
     real NME mean: nme.mean
     real NME worst valid frame: nme.max
     real valid share: valid_share
-    real folded valid frames: folded_valid_frames
+    folded valid frames: folded_valid_frames
   over_time: per_frame_median_px
   histogram: vertex_error_histogram

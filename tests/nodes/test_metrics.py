@@ -45,3 +45,17 @@ def test_streaming_histogram_percentiles_match_exact_ones():
     assert abs(h.percentile(50) - np.median(e)) <= 0.0005
     assert abs(h.percentile(95) - np.percentile(e, 95)) <= 0.0005
     assert h.n == e.size and h.max == e.max()
+
+
+def test_frames_with_a_folded_triangle_are_counted():
+    rng = np.random.default_rng(2)
+    corner = [[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]]
+    points = np.vstack([corner, rng.uniform(20, 90, (44, 2))]).astype(np.float32)
+    mesh = Mesh(points, np.array([[0, 1, 2]], np.int32), np.arange(3, 47))
+    node = Metrics("m")
+    node.open()
+    flipped = points.copy()
+    flipped[2] = [0.0, -10.0]  # the triangle's orientation reversed
+    for frame in (points, points + 1.0, flipped, points):
+        node.process(0, mesh=mesh, vertices=frame)
+    assert node.summary()["folded_valid_frames"] == 1
