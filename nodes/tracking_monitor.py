@@ -19,7 +19,9 @@ declares the face lost:
 * the tracked feature points and the per-frame landmark estimate
   (``anchor``, LandmarkAnchor) disagree: the median point distance exceeds
   ``max_disagreement`` times the estimate's RMS radius — the mesh has left
-  the face the landmark fit sees;
+  the face the landmark fit sees. With ``anchor_confidence`` only the points
+  the estimate trusts at least half are compared: on a turned face the fit
+  puts its contour points on the silhouette, not on the skin the mesh follows;
 * the landmark fit's ``anchor_score`` exceeds ``max_anchor_score``: what the
   mesh covers does not look like a face (the periodic face check).
 
@@ -74,6 +76,9 @@ class TrackingMonitor(Node):
     confidence = Input(CONFIDENCE, optional=True, description="LK confidence per feature point")
     anchor = Input(POINTS, optional=True, description="the per-frame landmark estimate, px (LandmarkAnchor)")
     anchor_score = Input(Value(float), optional=True, description="its fit score (LandmarkAnchor.score)")
+    anchor_confidence = Input(CONFIDENCE, optional=True, description="per anchor point, 0..1 "
+                              "(LandmarkAnchor.confidence): the disagreement is measured on the points "
+                              "trusted at least half")
     visibility = Input(CONFIDENCE, optional=True, description="per-vertex visibility, 0..1 (LMMeshTracker)")
     valid_vertices = Output(VERTICES, description="the vertices, on valid frames only")
     valid = Output(Value(bool), description="whether this frame's mesh is trusted")
@@ -90,7 +95,8 @@ class TrackingMonitor(Node):
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray, residual: float,
                 confidence: np.ndarray | None = None, anchor: np.ndarray | None = None,
-                anchor_score: float | None = None, visibility: np.ndarray | None = None) -> dict[str, Any]:
+                anchor_score: float | None = None, visibility: np.ndarray | None = None,
+                anchor_confidence: np.ndarray | None = None) -> dict[str, Any]:
         p = self.params
         if mesh is not self._mesh:
             self._mesh, self._history, self._lost = mesh, [], False
@@ -98,7 +104,7 @@ class TrackingMonitor(Node):
         reason = ""
         if not self._lost:
             reason = self._failed_check(mesh, vertices, residual, confidence, anchor, anchor_score,
-                                        visibility)
+                                        visibility, anchor_confidence)
             if reason:
                 self._lost = True
             elif residual > 0:
@@ -110,7 +116,8 @@ class TrackingMonitor(Node):
 
     def _failed_check(self, mesh: Mesh, vertices: np.ndarray, residual: float,
                       confidence: np.ndarray | None, anchor: np.ndarray | None,
-                      anchor_score: float | None, visibility: np.ndarray | None) -> str:
+                      anchor_score: float | None, visibility: np.ndarray | None,
+                      anchor_confidence: np.ndarray | None = None) -> str:
         """The name of the first check this frame fails, or ''."""
         p = self.params
         if not np.isfinite(vertices).all():
@@ -127,7 +134,12 @@ class TrackingMonitor(Node):
         if p.folds and folded(vertices, mesh.triangles, self._areas).any():
             return "folded triangle"
         if anchor is not None and len(anchor) == len(mesh.feature_index):
-            gap = median_distance(vertices[mesh.feature_index], anchor)
+            trusted = np.ones(len(anchor), bool)
+            if anchor_confidence is not None and len(anchor_confidence) == len(anchor):
+                trusted = np.asarray(anchor_confidence) >= 0.5
+                if trusted.sum() < len(anchor) // 2:
+                    trusted[:] = True
+            gap = median_distance(vertices[mesh.feature_index][trusted], anchor[trusted])
             if gap > p.max_disagreement * rms_radius(anchor):
                 return "tracked features and landmark fit disagree"
         if anchor_score is not None and anchor_score > p.max_anchor_score:

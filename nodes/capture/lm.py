@@ -52,7 +52,7 @@ class LMParams(BaseModel):
     photometric: bool = Field(True, description="fit a global gain and bias per frame")
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
-    max_pixels: int = Field(10000, ge=0, description="most reference pixels: a larger face is sampled "
+    max_pixels: int = Field(15000, ge=0, description="most reference pixels: a larger face is sampled "
                             "more sparsely, so its cost per frame stays bounded (0: no limit)")
     tolerance: float = Field(0.05, gt=0, description="stop when no vertex moves more than this, px")
     min_gradient: float = Field(0.0, ge=0, description="use only reference pixels with a gradient of "

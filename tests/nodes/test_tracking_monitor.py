@@ -48,6 +48,21 @@ def test_disagreeing_with_the_landmark_fit_is_lost():
     assert not out["valid"] and "disagree" in out["reason"]
 
 
+def test_only_the_points_the_landmark_fit_trusts_are_compared():
+    """A turned face: the fit's contour points (low confidence) sit on the silhouette, the rest agree."""
+    v = MESH.vertices.astype(np.float64)
+    anchor = v[MESH.feature_index].copy()
+    contour = np.arange(15)  # the jaw points of capture44 come first
+    anchor[contour] += [25.0, 0.0]
+    anchor[15:22] += [25.0, 0.0]  # with these, more than half the points disagree
+    trust = np.ones(len(anchor), np.float32)
+    trust[contour] = 0.1
+    assert not _step(_monitor(), 0, v, anchor=anchor)["valid"]
+    assert _step(_monitor(), 0, v, anchor=anchor, anchor_confidence=trust)["valid"]
+    anchor[22:30] += [25.0, 0.0]  # now most trusted points disagree too
+    assert not _step(_monitor(), 0, v, anchor=anchor, anchor_confidence=trust)["valid"]
+
+
 def test_no_face_under_the_mesh_is_lost():
     node = _monitor()
     v = MESH.vertices.astype(np.float64)
