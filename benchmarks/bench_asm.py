@@ -31,9 +31,11 @@ from nodeflow_capture.asm.evaluate import THRESHOLD, evaluate_faces, plot_ced, s
 from nodeflow_capture.asm.fit import fit_asm, start_shape
 from nodeflow_capture.asm.model_file import ASMModel
 from nodeflow_capture.shared_data import shared_data_dir
-from results_io import write_results
-from threadpoolctl import threadpool_limits
+from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 
+from nodeflow.threads import limit_threads
+
+RESULTS_JSON = RESULTS / "asm.json"
 SEARCHES = {"regression (default)": {"search": "regression"},
             "profiles 2D": {"search": "profiles", "profile": "2d"},
             "profiles 1D (classical)": {"search": "profiles", "profile": "1d"},
@@ -72,7 +74,11 @@ def main() -> None:
     parser.add_argument("--accuracy", action="store_true",
                         help="also evaluate every search on all held-out faces")
     parser.add_argument("--ced", type=Path, help="with --accuracy: write the error curves here (PNG)")
+    parser.add_argument("--docs", action="store_true",
+                        help=f"with --accuracy: also write {RESULTS_JSON.name} and its tables in docs/")
     args = parser.parse_args()
+    if args.docs and not args.accuracy:
+        parser.error("--docs needs --accuracy (the docs hold both tables)")
     data = shared_data_dir()
     if data is None:
         raise SystemExit("the shared data (faces68, video) is needed: set NODEFLOW_DATA")
@@ -80,7 +86,7 @@ def main() -> None:
     detector = FaceDetector()
     video_detector = FaceDetector(confirm_fallbacks=True)
     results: dict = {}
-    with threadpool_limits(1):
+    with limit_threads(1):
         faces = video_frames(data / "video" / "single_face.mp4", 40)
         noface = [cv2.resize(g, (640, 360), interpolation=cv2.INTER_AREA)
                   for g in video_frames(data / "video" / "no_face.mp4", 40)]
@@ -108,9 +114,21 @@ def main() -> None:
         results["accuracy"] = accuracy(model, data, args.ced)
         table = accuracy_table(results["accuracy"])
         print(table)
-        if args.json:
-            args.json.with_suffix(".md").write_text(table + "\n")
-    write_results(args.json, results)
+    write_results(args.json or (RESULTS_JSON if args.docs else None), results)
+    if args.docs:
+        write_doc_tables(doc_tables(results))
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """This benchmark's tables in docs/ (see results_io): the searches' speed and accuracy."""
+    rows = [["detection at 640x360, frames with a face (`single_face.mp4`)", results["detect_640x360_face"]],
+            ["detection at 640x360, frames without (every fallback runs)", results["detect_640x360_no_face"]]]
+    rows += [[f"search after detection: {label}", r] for label, r in results["fit"].items()]
+    speed = markdown_table(["what", "ms median", "ms p95", "n"],
+                           [[label, f"{r['median_ms']:.1f}", f"{r['p95_ms']:.1f}", r["n"]]
+                            for label, r in rows])
+    return {"asm_speed": ("performance.md", speed),
+            "asm_accuracy": ("accuracy.md", accuracy_table(results["accuracy"]))}
 
 
 def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:
@@ -118,7 +136,7 @@ def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:
     held_out = set(model.meta["validation_faces"])
     faces = [f for f in find_faces(data / "faces68" / "train") if f.name in held_out]
     out, curves = {}, {}
-    with threadpool_limits(1):
+    with limit_threads(1):
         for label, change in SEARCHES.items():
             variant = dataclasses.replace(model, settings=dataclasses.replace(model.settings, **change))
             found = evaluate_faces(variant, faces, progress=False)

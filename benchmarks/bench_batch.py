@@ -18,9 +18,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from results_io import write_results
+from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 
 from nodeflow.executors import DaskExecutor, LocalExecutor, Task, run_tasks
+
+RESULTS_JSON = RESULTS / "batch_scaling.json"
 
 GRAPH = Path(__file__).resolve().parents[1] / "graphs" / "ablations" / "synthetic.yaml"
 
@@ -45,6 +47,8 @@ def main() -> None:
     parser.add_argument("--clips", type=int, default=8)
     parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--docs", action="store_true",
+                        help=f"also write {RESULTS_JSON.name} and its table in docs/performance.md")
     args = parser.parse_args()
     out: dict = {"clips": args.clips, "frames": args.frames}
     with tempfile.TemporaryDirectory() as tmp:
@@ -73,7 +77,22 @@ def main() -> None:
         print(f"  {label:24}{d['seconds']:6.1f} s  {d['clips_per_s']:.2f} clips/s"
               f"  same outputs as local: {d['same_outputs_as_local']}")
     print(f"  2 workers / 1 worker: {speedup:.2f}x throughput")
-    write_results(args.json, out)
+    write_results(args.json or (RESULTS_JSON if args.docs else None), out)
+    if args.docs:
+        write_doc_tables(doc_tables(out))
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """This benchmark's table in docs/ (see results_io)."""
+    local = results["local_s"]
+    rows = [["local executor", f"{local:.1f}", f"{results['clips'] / local:.2f}", ""]]
+    for w in (1, 2):
+        d = results[f"dask_{w}_workers"]
+        rows.append([f"Dask `LocalCluster`, {w} worker{'s' * (w > 1)}", f"{d['seconds']:.1f}",
+                     f"{d['clips_per_s']:.2f}", "yes" if d["same_outputs_as_local"] else "no"])
+    table = markdown_table([f"{results['clips']} clips of {results['frames']} frames", "seconds", "clips/s",
+                            "same metrics.json as local"], rows)
+    return {"batch_scaling": ("performance.md", table)}
 
 
 if __name__ == "__main__":

@@ -19,10 +19,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from results_io import markdown_table, write_doc_table, write_results
+from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 GRAPH = ROOT / "graphs" / "ablations" / "synthetic.yaml"
+RESULTS_JSON = RESULTS / "batch_memory.json"
 
 
 def child(frames: int) -> None:
@@ -49,7 +50,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, nargs="+", default=[1000, 10000])
     parser.add_argument("--json", type=Path)
-    parser.add_argument("--docs", action="store_true", help="also rewrite its table in docs/performance.md")
+    parser.add_argument("--docs", action="store_true",
+                        help=f"also write {RESULTS_JSON.name} and its table in docs/performance.md")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -61,12 +63,18 @@ def main() -> None:
         results.append(r)
         print(f"batch mode, {frames} frames at 640x480: peak RSS {r['peak_rss_mib']:.0f} MiB, "
               f"{r['seconds']:.0f} s ({1000 * r['seconds'] / frames:.1f} ms/frame)", flush=True)
-    write_results(args.json, {"graph": str(GRAPH.relative_to(ROOT)), "runs": results})
+    summary = {"graph": str(GRAPH.relative_to(ROOT)), "runs": results}
+    write_results(args.json or (RESULTS_JSON if args.docs else None), summary)
     if args.docs:
-        rows = [[f"{r['frames']:,}", f"{r['peak_rss_mib']:.0f}", f"{1000 * r['seconds'] / r['frames']:.1f}"]
-                for r in results]
-        write_doc_table("performance.md", "batch_memory",
-                        markdown_table(["frames (640x480)", "peak RSS MiB", "ms a frame"], rows))
+        write_doc_tables(doc_tables(summary))
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """This benchmark's tables in docs/ (see results_io)."""
+    rows = [[f"{r['frames']:,}", f"{r['peak_rss_mib']:.0f}", f"{1000 * r['seconds'] / r['frames']:.1f}"]
+            for r in results["runs"]]
+    return {"batch_memory": ("performance.md",
+                             markdown_table(["frames (640x480)", "peak RSS MiB", "ms a frame"], rows))}
 
 
 if __name__ == "__main__":

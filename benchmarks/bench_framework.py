@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from results_io import write_results
+from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 
 from nodeflow import REGISTRY
 from nodeflow.batch import BatchRunner
@@ -26,6 +26,8 @@ from nodeflow.graph import load_graph
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output
 from nodeflow.stream import StreamRunner
+
+RESULTS_JSON = RESULTS / "framework.json"
 
 
 @REGISTRY.register
@@ -98,6 +100,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", type=Path, help="write the figures here")
     parser.add_argument("--rss-child", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--docs", action="store_true",
+                        help=f"also write {RESULTS_JSON.name} and its tables in docs/performance.md")
     args = parser.parse_args()
     if args.rss_child:
         rss_child(args.rss_child)
@@ -125,7 +129,25 @@ def main() -> None:
           f"1,000 frames {rss[1_000] / 1024:.1f} MiB ({results['rss_ratio_1000_vs_100']:.3f}x), "
           f"10,000 frames {rss[10_000] / 1024:.1f} MiB ({results['rss_ratio_10000_vs_100']:.3f}x)"
           " (target within 1.10x)")
-    write_results(args.json, results)
+    write_results(args.json or (RESULTS_JSON if args.docs else None), results)
+    if args.docs:
+        write_doc_tables(doc_tables(results))
+
+
+MODES = {"stream": "stream", "batch": "batch (node called per frame)",
+         "batch_vectorised": "batch (vectorised `process_batch`)"}
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """This benchmark's tables in docs/ (see results_io): overhead per mode, streaming memory."""
+    overhead = markdown_table(["mode", "µs per node per frame"],
+                              [[label, f"{results[mode]['per_node_per_frame_us']:.2f}"]
+                               for mode, label in MODES.items()])
+    rss = {int(n): kib for n, kib in results["peak_rss_kib"].items()}  # JSON keys are strings
+    memory = markdown_table(["frames", "peak RSS MiB", "against 100 frames"],
+                            [[f"{n:,}", f"{kib / 1024:.1f}", f"{kib / rss[100]:.3f}x"]
+                             for n, kib in rss.items()])
+    return {"framework": ("performance.md", overhead), "framework_memory": ("performance.md", memory)}
 
 
 if __name__ == "__main__":

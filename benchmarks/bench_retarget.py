@@ -38,10 +38,12 @@ from nodeflow_capture.retarget.surface import SurfacePoints
 from nodeflow_capture.retarget.targets import Target3D, load_target2d, load_target3d
 from nodeflow_capture.retarget.warp2d import PiecewiseAffineWarp
 from nodeflow_capture.shared_data import shared_data_dir
-from results_io import write_results
+from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 from scipy.spatial import Delaunay
-from threadpoolctl import threadpool_limits
 
+from nodeflow.threads import limit_threads
+
+RESULTS_JSON = RESULTS / "retarget.json"
 ASTRONAUT = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
 MARKUP = load_markup("capture44")
 
@@ -155,12 +157,71 @@ def sfm_accuracy(data: Path) -> dict:
     return out
 
 
+def pose3d_leak(data: Path | None) -> dict:
+    """Expression leaked into the cartoon by head turns, ``separate`` against ``pose3d`` (cartoon px).
+
+    A face seen by a 640x480 camera (f 800 px) turning up to 15° and moving 5 mm
+    (StereoMotion, 14 frames of 40), its capture mesh (300 vertices) mapped onto
+    the cartoon: with no expression any motion of the cartoon's mesh is leak;
+    with the expressions, the error is against the same expressions without
+    head motion. The generated head, and with ``data`` the Surrey Face Model.
+    """
+    from nodeflow_capture.face_images import load_face
+    from nodeflow_capture.geometry import project
+    from nodeflow_capture.stereo.render import rasterise
+    from nodeflow_capture.stereo.synthetic import (
+        StereoMotion,
+        StereoScene,
+        StereoTruth,
+        default_face,
+        rig_calibration,
+        surrey_face,
+    )
+
+    photo, photo_landmarks = load_face("astronaut", None)
+    faces = {"the generated head (the generic face's own shape)": (default_face(photo, photo_landmarks,
+                                                                                 vertices=3000), 0.0)}
+    if data is not None:
+        sfm = surrey_face(str(data / "models3d" / "sfm" / "sfm_3448.npz"), photo, photo_landmarks)
+        faces["the Surrey Face Model (another shape)"] = (sfm, 0.0)
+        faces["the Surrey Face Model, with its expressions (against the same expressions without head "
+              "motion)"] = (sfm, 1.0)
+    calibration = rig_calibration(640, 480, 800, 80)
+    cartoon = load_target2d(MARKUP)
+    out = {}
+    for label, (face, expression) in faces.items():
+        turning = StereoScene(face, StereoMotion(40, expression, head_deg=15, head_mm=5), calibration)
+        still = StereoScene(face, StereoMotion(40, expression, head_deg=0, head_mm=0), calibration)
+        fragments = rasterise(calibration.K1, turning.camera_vertices(0), face.triangles, (640, 480))
+        marks = project(calibration.K1, turning.camera_vertices(0)[face.landmark_vertex])
+        mesh = build_mesh(MARKUP.select(marks), MARKUP, 300)
+        out[label] = {}
+        for mode in ("separate", "pose3d"):
+            rig = build_rig(mesh.vertices, mesh.triangles, mesh.feature_index, MARKUP.stable, cartoon,
+                            head_mode=mode, image_size=(640, 480), focal=800.0)
+            errors = []
+            for t in range(0, 40, 3):
+                moved = rig.transfer(StereoTruth(turning, fragments, t).map(mesh.vertices))[0]
+                expected = (rig.transfer(StereoTruth(still, fragments, t).map(mesh.vertices))[0]
+                            if expression else rig.rest)
+                errors.append(np.linalg.norm(moved - expected, axis=1))
+            errors = np.concatenate(errors)
+            errors = errors[np.isfinite(errors)]  # vertices the surface map leaves undefined
+            out[label][mode] = {"median_px": float(np.median(errors)),
+                                "p95_px": float(np.percentile(errors, 95))}
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", type=Path)
     parser.add_argument("--sfm", action="store_true", help="Deform3D accuracy on the Surrey Face Model")
+    parser.add_argument("--docs", action="store_true",
+                        help=f"with --sfm: also write {RESULTS_JSON.name} and its tables in docs/")
     args = parser.parse_args()
-    with threadpool_limits(1):
+    if args.docs and not args.sfm:
+        parser.error("--docs needs --sfm (the docs hold the speed and the accuracy tables)")
+    with limit_threads(1):
         results = speed(np.random.default_rng(0))
     for name, r in results.items():
         print(f"{name:28} median {r['median_ms']:7.2f} ms   p95 {r['p95_ms']:7.2f} ms")
@@ -169,8 +230,9 @@ def main() -> None:
         data = shared_data_dir()
         if data is None:
             raise SystemExit("--sfm needs the shared data (NODEFLOW_DATA or ../shared/data)")
-        with threadpool_limits(1):
+        with limit_threads(1):
             results["sfm_expressions"] = sfm_accuracy(data)
+            results["pose3d_leak"] = pose3d_leak(data)
         for name, r in results["sfm_expressions"]["expressions"].items():
             print(f"SFM {name:10} error median {r['error_median_mm']:.3f} mm  "
                   f"p95 {r['error_p95_mm']:.3f} mm   (expression median "
@@ -178,7 +240,42 @@ def main() -> None:
         for name, r in results["sfm_expressions"]["variants"].items():
             print(f"SFM variant {name:34} error median {r['error_median_mm']:.3f} mm  "
                   f"p95 {r['error_p95_mm']:.3f} mm (six expressions pooled)")
-    write_results(args.json, results)
+    write_results(args.json or (RESULTS_JSON if args.docs else None), results)
+    if args.docs:
+        write_doc_tables(doc_tables(results))
+
+
+SPEED_ROWS = {"rbf_fit_44_centres": "RBF training, 44 feature points",
+              "rbf_fit_300_centres": "RBF training, every vertex of a 300-vertex mesh",
+              "rig_build_cartoon": "the whole rig onto the cartoon (RBF, mapping, scale), once",
+              "transfer_per_frame": "transfer of one frame's expression",
+              "render2d_warp_512x512": "piecewise-affine warp, 512x512 cartoon",
+              "render2d_per_frame_512x512": "Render2D per frame, 512x512: transfer + warp + head similarity",
+              "deform3d_per_frame": "Deform3D per frame, 5,146-vertex head, 300 driving points"}
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """This benchmark's tables in docs/ (see results_io): speed, and accuracy per expression and variant."""
+    rows = [[label, f"{results[key]['median_ms']:.2f}", f"{results[key]['p95_ms']:.2f}"]
+            for key, label in SPEED_ROWS.items()]
+    rows.append(["Deform3D factorisation (response matrix), once",
+                 f"{results['deform3d_per_frame']['factorisation_ms']:.0f}", ""])
+    sfm = results["sfm_expressions"]
+    expressions = [[name, f"{r['error_median_mm']:.2f}", f"{r['error_p95_mm']:.2f}",
+                    f"{r['displacement_median_mm']:.2f}", f"{r['displacement_p95_mm']:.2f}"]
+                   for name, r in sfm["expressions"].items()]
+    variants = [[name, f"{r['error_median_mm']:.3f}", f"{r['error_p95_mm']:.3f}"]
+                for name, r in sfm["variants"].items()]
+    leak = [[label, *(f"{r[m]['median_px']:.2f} / {r[m]['p95_px']:.1f}" for m in ("separate", "pose3d"))]
+            for label, r in results["pose3d_leak"].items()]
+    return {"retarget_pose3d": ("accuracy.md", markdown_table(
+                ["face geometry", "`separate` (image similarity)", "`pose3d`"], leak)),
+            "retarget_speed": ("performance.md", markdown_table(["piece", "ms median", "ms p95"], rows)),
+            "retarget_expressions": ("accuracy.md", markdown_table(
+                ["expression", "error median", "error p95", "expression's motion median", "p95"],
+                expressions)),
+            "retarget_variants": ("accuracy.md", markdown_table(["variant", "error median", "error p95"],
+                                                                variants))}
 
 
 if __name__ == "__main__":

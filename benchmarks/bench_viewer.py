@@ -33,7 +33,7 @@ from nodeflow_capture.io.landmarks import read_landmarks
 from nodeflow_capture.markup import load_markup
 from nodeflow_capture.retarget.cartoon import cartoon_face
 from nodeflow_capture.retarget.head3d import stylised_head
-from results_io import write_results
+from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 
 ASTRONAUT_68 = Path(__file__).resolve().parents[1] / "nodes" / "data" / "astronaut_68.json"
 
@@ -81,6 +81,7 @@ def write_run(folder: Path, frames: int) -> None:
         writer.release()
 
 
+RESULTS_JSON = RESULTS / "viewer.json"
 OPEN = """
 import json, sys, time
 t0 = time.perf_counter()
@@ -131,6 +132,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", type=Path)
     parser.add_argument("--frames", type=int, default=1000)
+    parser.add_argument("--docs", action="store_true",
+                        help=f"also write {RESULTS_JSON.name} and its table in docs/performance.md")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -163,7 +166,23 @@ def main() -> None:
                 f"(p95 {r['update_p95_ms']:.1f}), "
                 f"render {r['render_median_ms']:.1f} ms (p95 {r['render_p95_ms']:.1f}) per frame"
             )
-    write_results(args.json, results)
+    write_results(args.json or (RESULTS_JSON if args.docs else None), results)
+    if args.docs:
+        write_doc_tables(doc_tables(results))
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """This benchmark's table in docs/ (see results_io)."""
+    o = results["open_s"]
+    rows = [[f"open a {results['frames']:,}-frame run (median of 3 fresh processes, pyvista's import "
+             f"included; target < 3 s)", f"{o['open_s']:.2f} s", ""]]
+    for mode, label in (("play", "playing"), ("scrub", "scrubbing (random frames)")):
+        a, b = results["msaa4"][mode], results["no_msaa"][mode]
+        rows.append([f"the viewer's own work per frame, {label}", f"{a['update_median_ms']:.1f} ms",
+                     f"{b['update_median_ms']:.1f} ms"])
+        rows.append([f"software OpenGL render per frame, {label}", f"{a['render_median_ms']:.0f} ms",
+                     f"{b['render_median_ms']:.0f} ms"])
+    return {"viewer": ("performance.md", markdown_table(["figure", "4x anti-aliasing", "none"], rows))}
 
 
 if __name__ == "__main__":

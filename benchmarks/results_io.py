@@ -2,7 +2,10 @@
 
 A docs page holds a benchmark's table between ``<!-- bench:NAME -->`` and
 ``<!-- /bench:NAME -->``; :func:`write_doc_table` replaces what is between, so
-the page says what the last run measured.
+the page says what the last run measured. A benchmark with tables has
+``RESULTS_JSON`` (where ``--docs`` keeps its figures) and ``doc_tables(results)``
+(marker name -> (page, table)); ``tests/test_docs.py`` rebuilds every table
+from the committed JSON and compares it with the page.
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ def write_results(path: Path | None, results: Any) -> None:
     print(f"wrote {path}")
 
 
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+RESULTS = ROOT / "benchmarks" / "results"
 
 
 def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
@@ -31,14 +36,33 @@ def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
     return "\n".join(lines)
 
 
-def write_doc_table(page: str, name: str, table: str) -> None:
-    """Put ``table`` between the ``bench:name`` markers of ``docs/page`` and say so."""
+def _markers(name: str) -> tuple[str, str]:
+    return f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
+
+
+def doc_table(page: str, name: str) -> str:
+    """The table now between the ``bench:name`` markers of ``docs/page`` (``../README.md`` for the README)."""
     path = DOCS / page
     text = path.read_text()
-    start, end = f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
+    start, end = _markers(name)
     if start not in text or end not in text:
         raise SystemExit(f"{path} has no {start} ... {end} markers for this table")
+    return text.split(start, 1)[1].split(end, 1)[0].strip("\n")
+
+
+def write_doc_table(page: str, name: str, table: str) -> None:
+    """Put ``table`` between the ``bench:name`` markers of ``docs/page`` and say so."""
+    doc_table(page, name)
+    path = DOCS / page
+    text = path.read_text()
+    start, end = _markers(name)
     before, rest = text.split(start, 1)
     after = rest.split(end, 1)[1]
     path.write_text(f"{before}{start}\n{table}\n{end}{after}")
     print(f"wrote the {name} table in {path}")
+
+
+def write_doc_tables(tables: dict[str, tuple[str, str]]) -> None:
+    """:func:`write_doc_table` for every ``name -> (page, table)``."""
+    for name, (page, table) in tables.items():
+        write_doc_table(page, name, table)

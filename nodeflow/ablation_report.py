@@ -97,27 +97,39 @@ def _fmt(v: Any) -> str:
     return "" if v is None else str(v)
 
 
-def markdown(sweep: Sweep, rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> str:
-    """One table per clip kind: medians over that kind's clips, the columns its runs report."""
-    lines = [f"# {sweep.spec.sweep}", "",
-             f"Medians over the clips of each kind; base graph `{sweep.spec.graph}`; ms / frame: the nodes "
-             "that ran (sources left out; nodes taken from the batch cache count nothing).", ""]
+def kind_tables(sweep: Sweep, rows: list[dict[str, Any]]) -> list[tuple[str, list[str], str]]:
+    """Per clip kind: ``(kind, its clips, its Markdown table)``, medians over that kind's clips.
+
+    The columns are the report's that some run of the kind has, then ms / frame, the
+    nodes taken from the cache and the clips that succeeded.
+    """
     kinds: dict[str, list[str]] = {}
     for clip in sweep.clips():
         kinds.setdefault(sweep.clip_kind(clip), []).append(clip)
+    out = []
     for kind, clips in kinds.items():
-        mine = [r for r in rows if r["clip"] in clips]
-        table = per_variant(sweep, mine)
+        table = per_variant(sweep, [r for r in rows if r["clip"] in clips])
         labels = [k for k in sweep.spec.report.columns
                   if any(not math.isnan(t["values"][k]) for t in table)]
-        if len(kinds) > 1:
-            lines += [f"## {kind}: {', '.join(clips)}", ""]
-        lines += ["| variant | " + " | ".join(labels) + " | ms / frame | nodes from cache | clips ok |",
-                  "|" + "---|" * (len(labels) + 4)]
+        lines = ["| variant | " + " | ".join(labels) + " | ms / frame | nodes from cache | clips ok |",
+                 "|" + "---|" * (len(labels) + 4)]
         for s in table:
             lines.append(f"| {s['variant']} | " + " | ".join(_fmt(s["values"][k]) for k in labels)
                          + f" | {_fmt(s['ms_per_frame'])} | {s['cached_nodes']} | {s['ok']} / {s['clips']} |")
-        lines.append("")
+        out.append((kind, clips, "\n".join(lines)))
+    return out
+
+
+def markdown(sweep: Sweep, rows: list[dict[str, Any]]) -> str:
+    """The report page: one table per clip kind (:func:`kind_tables`), then what is not in them."""
+    lines = [f"# {sweep.spec.sweep}", "",
+             f"Medians over the clips of each kind; base graph `{sweep.spec.graph}`; ms / frame: the nodes "
+             "that ran (sources left out; nodes taken from the batch cache count nothing).", ""]
+    tables = kind_tables(sweep, rows)
+    for kind, clips, table in tables:
+        if len(tables) > 1:
+            lines += [f"## {kind}: {', '.join(clips)}", ""]
+        lines += [table, ""]
     failed = [r for r in rows if r["status"] not in ("ok", "done")]
     absent = sweep.not_applicable()
     if failed or sweep.skipped or absent:
@@ -218,9 +230,12 @@ def write_report(out: Path, sweep: Sweep, results: list[dict[str, Any]]) -> list
     rows = collect(sweep, results)
     summary = per_variant(sweep, rows)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.md").write_text(markdown(sweep, rows, summary))
+    (out / "results.md").write_text(markdown(sweep, rows))
     write_csv(out / "results.csv", sweep, rows)
     slim = [{k: v for k, v in r.items() if k not in ("histogram", "over_time")} for r in rows]
     (out / "results.json").write_text(json.dumps({"sweep": sweep.spec.sweep, "variants": summary,
-                                                  "runs": slim, "skipped": sweep.skipped}, indent=1))
+                                                  "runs": slim, "skipped": sweep.skipped,
+                                                  "tables": {kind: table for kind, _, table
+                                                             in kind_tables(sweep, rows)}},
+                                                 indent=1))
     return [out / "results.md", out / "results.csv", out / "results.json", *plots(out, sweep, rows, summary)]

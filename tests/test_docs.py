@@ -38,10 +38,45 @@ def test_a_benchmark_rewrites_only_its_own_table(tmp_path, monkeypatch):
                                 "<!-- /bench:speed -->\nafter\n")
 
 
+def _benchmark_tables() -> dict[str, tuple[str, str, str]]:
+    """marker -> (page, table, benchmark script): every table the benchmarks build from their kept JSON."""
+    import importlib
+    import json
+    import sys
+
+    sys.path.insert(0, str(DOCS.parent / "benchmarks"))
+    out = {}
+    for script in sorted((DOCS.parent / "benchmarks").glob("*.py")):
+        module = importlib.import_module(script.stem)
+        if not hasattr(module, "doc_tables"):
+            continue
+        results = (module.load_results() if hasattr(module, "load_results")
+                   else json.loads(module.RESULTS_JSON.read_text()))
+        for name, (page, table) in module.doc_tables(results).items():
+            assert name not in out, f"two benchmarks write the {name} table"
+            out[name] = (page, table, script.name)
+    return out
+
+
+def test_every_benchmark_table_says_what_the_kept_results_say():
+    import re
+
+    import results_io
+
+    tables = _benchmark_tables()
+    for name, (page, table, script) in tables.items():
+        assert results_io.doc_table(page, name) == table, (
+            f"{page}: the {name} table is not what benchmarks/results holds; run {script} --docs")
+    marker = re.compile(r"<!-- bench:(\w+) -->")
+    pages = [*DOCS.glob("*.md"), DOCS.parent / "README.md"]
+    written = {name for page in pages for name in marker.findall(page.read_text())}
+    assert written == set(tables), f"markers no benchmark writes: {sorted(written - set(tables))}"
+
+
 def test_the_benchmark_tables_of_the_docs_are_filled():
     import re
 
     table = re.compile(r"<!-- bench:(\w+) -->\n(.*?)<!-- /bench:\1 -->", re.S)
-    for page in DOCS.glob("*.md"):
+    for page in [*DOCS.glob("*.md"), DOCS.parent / "README.md"]:
         for name, body in table.findall(page.read_text()):
             assert body.count("\n") >= 3, f"{page.name}: the {name} table is empty (run with --docs)"

@@ -6,8 +6,9 @@ graph: stereo.yaml
 mode: stream
 inputs: {frames: 120}
 clips:
-  stylised head: {}
+  stylised head: {kind: stylised head}
   Surrey Face Model:
+    kind: Surrey Face Model
     inputs: {model: "${sweep_dir}/../../../shared/data/models3d/sfm/sfm_3448.npz"}
     needs: ../../../shared/data/models3d/sfm/sfm_3448.npz
 variants:

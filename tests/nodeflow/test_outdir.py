@@ -59,7 +59,7 @@ def test_a_second_concurrent_run_into_the_same_folder_refuses_at_once(tmp_path):
     slow.write_text("""
 nodes:
   src: {type: Counter, params: {count: 400}}
-  slow: {type: Sleep, params: {ms: 5}, inputs: {x: src.value}}
+  slow: {type: Sleep, params: {ms: 20}, inputs: {x: src.value}}
   csv: {type: CsvWriter, params: {path: rows.csv}, inputs: {x: slow.y}}
 """)
     out = tmp_path / "out"

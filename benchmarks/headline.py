@@ -1,0 +1,90 @@
+"""The README's headline figures, from the benchmarks' kept results.
+
+Reads ``benchmarks/results/``: ``real_clips.json`` (bench_real_clips.py),
+``capture_sweep/results.json`` (bench_sweep.py), ``capture_speed.json``
+(bench_capture_speed.py), ``mediapipe.json`` (bench_mediapipe.py) and
+``batch_memory.json`` (bench_batch_memory.py), and writes the table between
+the README's ``bench:headline`` markers. The tests rebuild it from the same
+files, so a benchmark re-run without this one fails them until it is run too.
+
+    python benchmarks/headline.py
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from results_io import RESULTS, ROOT, markdown_table, write_doc_tables
+
+FULL = "full: LK + PF + Laplacian + LM + anchor (defaults)"
+SPEED_TARGET_MS = 10.0  # issue 14: the capture chain at 640x360, per-frame landmark fit included
+
+
+def load_results() -> dict:
+    """The results files this table is made of, by name."""
+    return {"real": json.loads((RESULTS / "real_clips.json").read_text()),
+            "sweep": json.loads((RESULTS / "capture_sweep" / "results.json").read_text()),
+            "speed": json.loads((RESULTS / "capture_speed.json").read_text()),
+            "mediapipe": json.loads((RESULTS / "mediapipe.json").read_text()),
+            "memory": json.loads((RESULTS / "batch_memory.json").read_text())}
+
+
+def _kind_median(sweep: dict, kind: str, column: str) -> float:
+    from nodeflow.sweep import load_sweep
+
+    spec = load_sweep(ROOT / "graphs" / "ablations" / f"{sweep['sweep']}_sweep.yaml")
+    values = [r["values"][column] for r in sweep["runs"] if r["variant"] == FULL
+              and r["status"] in ("ok", "done") and spec.clip_kind(r["clip"]) == kind
+              and r["values"].get(column) is not None]
+    return float(np.median(values))
+
+
+def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
+    """The headline table (see results_io)."""
+    rows = []
+    clips = results["real"]["clips"]
+    for name, clip in clips.items():
+        d = clip["variants"]["defaults"]
+        if d["nme"]["mean"] is None:
+            continue
+        rows.append([f"real clip `{name}`, NME of the 44 points against two reference trackers' mean "
+                     f"(the 68 landmarks of `landmarks68.csv`)",
+                     f"{100 * d['nme']['mean']:.2f} % mean, worst valid frame {100 * d['nme']['max']:.2f} % "
+                     f"({100 * clip['landmarks68']['nme_mean']:.2f} %); the trackers disagree by "
+                     f"{100 * d['trackers_nme']['mean']:.2f} %"])
+    sweep = results["sweep"]
+    folds = sum(c["variants"]["defaults"]["folded_valid_frames"] for c in clips.values())
+    folds += sum(int(r["values"].get("folded valid frames") or 0) for r in sweep["runs"]
+                 if r["variant"] == FULL)
+    rows.append(["valid frames with a folded triangle, the real clips and every synthetic clip of the sweep",
+                 str(folds)])
+    rows.append(["2D synthetic clips with exact ground truth (median over the sweep's 2D clips)",
+                 f"vertex median {_kind_median(sweep, '2D synthetic', 'vertex median px'):.3f} px, p95 "
+                 f"{_kind_median(sweep, '2D synthetic', 'vertex p95 px'):.2f} px"])
+    visible = _kind_median(sweep, "3D synthetic", "visible vertex median px")
+    visible95 = _kind_median(sweep, "3D synthetic", "visible vertex p95 px")
+    met = visible <= 0.5 and visible95 <= 2.0
+    rows.append([f"3D synthetic (head turns, a hand, light, low resolution) — targets ≤ 0.5 / ≤ 2 px "
+                 f"{'met' if met else 'not met'}",
+                 f"visible vertices {visible:.2f} px median, {visible95:.1f} px p95"])
+    speed = next(r for name, r in results["speed"].items() if name.startswith("single_face"))
+    ms = speed["chain_ms_median"]
+    face_mesh = results["mediapipe"]["runs"]["468 landmarks"]
+    rows.append([f"speed, the capture chain at 640x360 with the per-frame landmark fit, one core — target "
+                 f"≤ {SPEED_TARGET_MS:.0f} ms {'met' if ms <= SPEED_TARGET_MS else 'not met'}",
+                 f"{ms:.1f} ms a frame (fastest of {speed['runs']} runs; median of the runs "
+                 f"{speed['chain_ms_median_of_runs']:.1f}); MediaPipe FaceMesh on the same machine "
+                 f"{face_mesh['ms_median']:.1f} ms"])
+    largest = max(results["memory"]["runs"], key=lambda r: r["frames"])
+    rows.append([f"batch mode memory, {largest['frames']:,} frames at 640x480",
+                 f"{largest['peak_rss_mib']:.0f} MiB peak"])
+    return {"headline": ("../README.md", markdown_table(["what", "figure"], rows))}
+
+
+def main() -> None:
+    write_doc_tables(doc_tables(load_results()))
+
+
+if __name__ == "__main__":
+    main()
