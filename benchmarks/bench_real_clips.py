@@ -23,6 +23,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.evaluate_commands import score_run
 from nodeflow_capture.evaluation.reference import load_reference, score_landmarks68
 from nodeflow_capture.io.landmarks import read_openface_csv
 from nodeflow_capture.io.run_folder import CAPTURE_NPZ, LANDMARKS68_CSV, METRICS_JSON, OVERLAY_MP4
@@ -84,6 +85,8 @@ def measure_clip(video: Path, reference: Path, sheet: Path | None = None) -> dic
         _run("capture2d.yaml", {"video": str(video)}, [], folder)
         success, points = read_openface_csv(folder / LANDMARKS68_CSV)
         out["landmarks68"] = score_landmarks68(points, success, load_reference(reference)).summary()
+        out["trackers_per_frame"] = [None if not np.isfinite(v) else float(v)
+                                     for v in score_run(folder, reference).trackers]
         if sheet is not None and video.name in SHEETS:
             import cv2
 
@@ -156,13 +159,11 @@ def main() -> None:
     results: dict = {"clips": {}}
     with limit_threads(1):
         for reference in sorted((data / "reference").glob("*.npz")):
-            videos = [v for v in sorted((data / "video").glob(f"{reference.stem}.*"))]
+            videos = sorted((data / "video").glob(f"{reference.stem}.*"))
             if not videos:
                 continue
             sheet = DOCS / SHEETS[videos[0].name][0] if args.docs and videos[0].name in SHEETS else None
             clip = measure_clip(videos[0], reference, sheet)
-            clip["trackers_per_frame"] = [None if not np.isfinite(v) else float(v)
-                                          for v in load_reference_trackers(reference)]
             results["clips"][videos[0].name] = clip
             for label, m in clip["variants"].items():
                 print(f"{videos[0].name} {label}: NME mean {_pct(m['nme']['mean'])}, "
@@ -174,17 +175,6 @@ def main() -> None:
     if args.docs:
         write_doc_tables(doc_tables(results))
         plot(results, DOCS / "real_clips_nme.png")
-
-
-def load_reference_trackers(reference: Path) -> np.ndarray:
-    """(T,) the two trackers' NME against each other on every frame (NaN where either has no face)."""
-    from nodeflow_capture.evaluation.reference import score_capture
-    from nodeflow_capture.markup import load_markup
-
-    ref = load_reference(reference)
-    markup = load_markup("capture44")
-    nothing = np.full((ref.frames, markup.size, 2), np.nan)
-    return score_capture(nothing, np.zeros(ref.frames, bool), ref, markup).trackers
 
 
 if __name__ == "__main__":

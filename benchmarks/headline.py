@@ -30,12 +30,10 @@ def load_results() -> dict:
             "memory": json.loads((RESULTS / "batch_memory.json").read_text())}
 
 
-def _kind_median(sweep: dict, kind: str, column: str) -> float:
-    from nodeflow.sweep import load_sweep
-
-    spec = load_sweep(ROOT / "graphs" / "ablations" / f"{sweep['sweep']}_sweep.yaml")
+def _kind_median(sweep: dict, kinds: dict[str, str], kind: str, column: str) -> float:
+    """The defaults' median of ``column`` over the sweep's clips of ``kind`` (``kinds``: clip -> kind)."""
     values = [r["values"][column] for r in sweep["runs"] if r["variant"] == FULL
-              and r["status"] in ("ok", "done") and spec.clip_kind(r["clip"]) == kind
+              and r["status"] in ("ok", "done") and kinds[r["clip"]] == kind
               and r["values"].get(column) is not None]
     return float(np.median(values))
 
@@ -53,17 +51,21 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
                      f"{100 * d['nme']['mean']:.2f} % mean, worst valid frame {100 * d['nme']['max']:.2f} % "
                      f"({100 * clip['landmarks68']['nme_mean']:.2f} %); the trackers disagree by "
                      f"{100 * d['trackers_nme']['mean']:.2f} %"])
+    from nodeflow.sweep import load_sweep
+
     sweep = results["sweep"]
+    spec = load_sweep(ROOT / "graphs" / "ablations" / f"{sweep['sweep']}_sweep.yaml")
+    kinds = {clip: spec.clip_kind(clip) for clip in {r["clip"] for r in sweep["runs"]}}
     folds = sum(c["variants"]["defaults"]["folded_valid_frames"] for c in clips.values())
     folds += sum(int(r["values"].get("folded valid frames") or 0) for r in sweep["runs"]
                  if r["variant"] == FULL)
     rows.append(["valid frames with a folded triangle, the real clips and every synthetic clip of the sweep",
                  str(folds)])
     rows.append(["2D synthetic clips with exact ground truth (median over the sweep's 2D clips)",
-                 f"vertex median {_kind_median(sweep, '2D synthetic', 'vertex median px'):.3f} px, p95 "
-                 f"{_kind_median(sweep, '2D synthetic', 'vertex p95 px'):.2f} px"])
-    visible = _kind_median(sweep, "3D synthetic", "visible vertex median px")
-    visible95 = _kind_median(sweep, "3D synthetic", "visible vertex p95 px")
+                 f"vertex median {_kind_median(sweep, kinds, '2D synthetic', 'vertex median px'):.3f} px, "
+                 f"p95 {_kind_median(sweep, kinds, '2D synthetic', 'vertex p95 px'):.2f} px"])
+    visible = _kind_median(sweep, kinds, "3D synthetic", "visible vertex median px")
+    visible95 = _kind_median(sweep, kinds, "3D synthetic", "visible vertex p95 px")
     met = visible <= 0.5 and visible95 <= 2.0
     rows.append([f"3D synthetic (head turns, a hand, light, low resolution) — targets ≤ 0.5 / ≤ 2 px "
                  f"{'met' if met else 'not met'}",
