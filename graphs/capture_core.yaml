@@ -59,7 +59,8 @@ nodes:
     type: TrackingMonitor
     inputs: {mesh: mesh.mesh@latest, vertices: lm.vertices, residual: lm.residual,
              confidence: lk.confidence, anchor: anchor.anchor, anchor_score: anchor.score,
-             anchor_confidence: anchor.confidence, visibility: lm.visibility}
+             anchor_confidence: anchor.confidence, anchor_point_scores: anchor.point_scores,
+             visibility: lm.visibility}
 outputs:
   mesh: mesh.mesh
   vertices: monitor.valid_vertices

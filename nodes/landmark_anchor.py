@@ -3,10 +3,14 @@
 Tracking alone (LK + particle filter + LM) accumulates its errors over a clip;
 on real video it leaves the face. This node fits the Active Shape Model on
 every ``every``-th frame, started from the frontal mean shape posed by the
-similarity onto the previous fit (:func:`nodeflow_capture.asm.track.fit_tracked`): an
-estimate that does not drift, since each frame's search starts afresh and
-only the pose is carried over, and that does not share the tracker's errors
-(``start: tracked`` poses it on this frame's LK points instead). The mesh
+similarity onto this frame's LK points
+(:func:`nodeflow_capture.asm.track.fit_tracked`): an estimate that does not
+drift, since each frame's search starts afresh and only the pose is carried
+over. ``start: previous`` poses it on the previous fit instead, independent
+of the tracker; but a fit that is off — on a turned face the fit of a
+frontal model is — starts the next one off too (3D head-turn clip: visible
+vertices 0.85 px median, 10.8 px p95 against 0.38 / 4.9 posed on the LK
+points; the real clips within 0.1 % NME). The mesh
 tracker takes it as a soft constraint on the feature vertices; the tracking
 monitor compares it with the tracked mesh. Every ``check_every``-th frame a
 face detection near it (a cascade on that region only) checks the chain,
@@ -61,9 +65,10 @@ class LandmarkAnchor(Node):
         model: str | None = Field(None, description="ASM model file (.npz; default: the shipped model)")
         markup: str = Field("capture44", description="markup of the tracked points")
         every: int = Field(1, ge=1, description="fit on every n-th frame")
-        start: Literal["previous", "tracked"] = Field("previous", description="pose the search on the "
-                                                      "previous fit (independent of the tracker) or on "
-                                                      "this frame's tracked points")
+        start: Literal["previous", "tracked"] = Field("tracked", description="pose the search on this "
+                                                      "frame's tracked points or on the previous fit "
+                                                      "(independent of the tracker, but a turned face's "
+                                                      "fit errors carry over)")
         check_every: int = Field(15, ge=0, description="every n-th frame, detect the face near the anchor "
                                  "and restart the chain from the detection's fit when they disagree "
                                  "(0: never)")
@@ -86,6 +91,8 @@ class LandmarkAnchor(Node):
                         "less as the head turns)")
     score = Output(Value(float), description="fit score: patch Mahalanobis distance per value (~1 on a "
                    "face; large off one); 0 for init points")
+    point_scores = Output(CONFIDENCE, description="the same per point (H,): high where a point's patch "
+                          "does not look like its landmark (covered, or the fit off it); 0 for init points")
     ms = Output(Value(float), description="time taken by the fit, ms")
 
     def open(self) -> None:
@@ -162,6 +169,7 @@ class LandmarkAnchor(Node):
                 self._fit0 = self._selection @ fit.points
                 self._offset = np.asarray(init, np.float64) - self._fit0
             return {"anchor": np.asarray(init, np.float32), "score": 0.0,
+                    "point_scores": np.zeros(len(init), np.float32),
                     "confidence": self._confidence(np.asarray(init, np.float64)),
                     "ms": 1000 * (time.perf_counter() - t0)}
         self._count += 1
@@ -176,5 +184,6 @@ class LandmarkAnchor(Node):
                 fit, anchor = checked
         self._previous = anchor
         return {"anchor": anchor.astype(np.float32), "score": float(fit.score),
+                "point_scores": (self._selection @ fit.point_scores).astype(np.float32),
                 "confidence": self._confidence(np.asarray(points, np.float64)),
                 "ms": 1000 * (time.perf_counter() - t0)}

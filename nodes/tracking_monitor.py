@@ -23,7 +23,10 @@ declares the face lost:
   the estimate trusts at least half are compared: on a turned face the fit
   puts its contour points on the silhouette, not on the skin the mesh follows;
 * the landmark fit's ``anchor_score`` exceeds ``max_anchor_score``: what the
-  mesh covers does not look like a face (the periodic face check).
+  mesh covers does not look like a face (the periodic face check). With
+  ``anchor_point_scores`` and ``visibility`` the score is the mean over the
+  feature points whose vertices are visible: a hand over the mouth makes the
+  mouth's patches unlike a face, not the face under the mesh.
 
 A lost face stays lost until a new mesh arrives (a re-detection): frames in
 between are invalid and their vertices are withheld, never invented.
@@ -50,6 +53,17 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
+
+
+def visible_score(point_scores: np.ndarray, visibility: np.ndarray, least: float = 0.25) -> float:
+    """Mean of the (H,) per-point fit scores over the points with visibility ≥ 0.5 (H,).
+
+    All points count when fewer than ``least`` of them are visible (the
+    visibility check judges that frame).
+    """
+    scores = np.asarray(point_scores, np.float64)
+    seen = np.asarray(visibility) >= 0.5
+    return float(scores[seen].mean() if seen.mean() >= least else scores.mean())
 
 
 class TrackingMonitor(Node):
@@ -79,6 +93,9 @@ class TrackingMonitor(Node):
     anchor_confidence = Input(CONFIDENCE, optional=True, description="per anchor point, 0..1 "
                               "(LandmarkAnchor.confidence): the disagreement is measured on the points "
                               "trusted at least half")
+    anchor_point_scores = Input(CONFIDENCE, optional=True, description="the fit's score per anchor point "
+                                "(LandmarkAnchor.point_scores): with visibility, the face check scores the "
+                                "visible points only")
     visibility = Input(CONFIDENCE, optional=True, description="per-vertex visibility, 0..1 (LMMeshTracker)")
     valid_vertices = Output(VERTICES, description="the vertices, on valid frames only")
     valid = Output(Value(bool), description="whether this frame's mesh is trusted")
@@ -96,13 +113,16 @@ class TrackingMonitor(Node):
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray, residual: float,
                 confidence: np.ndarray | None = None, anchor: np.ndarray | None = None,
                 anchor_score: float | None = None, visibility: np.ndarray | None = None,
-                anchor_confidence: np.ndarray | None = None) -> dict[str, Any]:
+                anchor_confidence: np.ndarray | None = None,
+                anchor_point_scores: np.ndarray | None = None) -> dict[str, Any]:
         p = self.params
         if mesh is not self._mesh:
             self._mesh, self._history, self._lost = mesh, [], False
             self._areas = signed_areas(mesh.vertices, mesh.triangles)
         reason = ""
         if not self._lost:
+            if anchor_point_scores is not None and visibility is not None:
+                anchor_score = visible_score(anchor_point_scores, np.asarray(visibility)[mesh.feature_index])
             reason = self._failed_check(mesh, vertices, residual, confidence, anchor, anchor_score,
                                         visibility, anchor_confidence)
             if reason:

@@ -35,6 +35,9 @@ class FitResult:
     score : float
         Mean Mahalanobis distance of the final profiles per profile value
         (about 1 for a typical training face; large when no face is there).
+    point_scores : (N,) float64
+        The same per landmark: high where a landmark's patch does not look
+        like its model (a hand or hair over it, the landmark off its feature).
     iterations : int
         Search iterations over all levels.
     ms : float
@@ -46,6 +49,7 @@ class FitResult:
     score: float
     iterations: int
     ms: float
+    point_scores: np.ndarray | None = None
 
 
 def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
@@ -68,8 +72,9 @@ def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
         pose, b, more = _profile_search(model, frame, pose, b, levels)
         iterations += more
     x = shape_model.image_shape(pose, b)
-    return FitResult(frame.to_image(x), b, fit_score(model, frame.levels[0], x, pose.angle), iterations,
-                     1000 * (time.perf_counter() - t0))
+    scores = point_scores(model, frame.levels[0], x, pose.angle)
+    return FitResult(frame.to_image(x), b, float(scores.mean()), iterations,
+                     1000 * (time.perf_counter() - t0), scores)
 
 
 def _regression_search(model: ASMModel, frame: FaceFrame, pose: Similarity,
@@ -120,11 +125,11 @@ def best_fit(model: ASMModel, gray: np.ndarray, candidates: list[Detection], par
     return detection, fit, float(sum(f.ms for _, f in fits))
 
 
-def fit_score(model: ASMModel, image: np.ndarray, points: np.ndarray, angle: float) -> float:
-    """Mean Mahalanobis distance per value of the level-0 patches at ``points`` (N, 2, crop px)."""
+def point_scores(model: ASMModel, image: np.ndarray, points: np.ndarray, angle: float) -> np.ndarray:
+    """(N,) Mahalanobis distance per value of the level-0 patches at ``points`` (N, 2, crop px)."""
     half = model.settings.patch_half
     desc = gradient_patches(sample_grids(image, points, angle, half + 1), half)
-    return float(np.mean(patch_costs(desc, model.patch_model)) / desc.shape[-1])
+    return patch_costs(desc, model.patch_model).reshape(len(points)).astype(np.float64) / desc.shape[-1]
 
 
 def start_shape(model: ASMModel, detection: Detection, params: np.ndarray | None = None) -> np.ndarray:

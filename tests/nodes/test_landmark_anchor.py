@@ -75,8 +75,8 @@ def test_a_detection_near_the_face_restarts_a_chain_that_went_wrong(clip):
     unchecked, checked = _anchor(check_every=0), _anchor(check_every=1)
     for node in (unchecked, checked):
         node.process(0, frame=clip[0]["frame"], init=markup.select(clip[0]["landmarks"]))
-        node._previous = truth + [0.35 * iod, 0.25 * iod]  # the chain has left the face
-    lost = unchecked.process(1, frame=clip[1]["frame"], points=truth.astype(np.float32))["anchor"]
-    back = checked.process(1, frame=clip[1]["frame"], points=truth.astype(np.float32))["anchor"]
+    off = (truth + [0.35 * iod, 0.25 * iod]).astype(np.float32)  # the tracked points have left the face
+    lost = unchecked.process(1, frame=clip[1]["frame"], points=off)["anchor"]
+    back = checked.process(1, frame=clip[1]["frame"], points=off)["anchor"]
     assert np.linalg.norm(lost - truth, axis=1).mean() / iod > 0.15
     assert np.linalg.norm(back - truth, axis=1).mean() / iod < 0.08

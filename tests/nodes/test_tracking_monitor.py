@@ -68,3 +68,30 @@ def test_no_face_under_the_mesh_is_lost():
     v = MESH.vertices.astype(np.float64)
     out = _step(node, 0, v, anchor=v[MESH.feature_index], anchor_score=3.0)
     assert not out["valid"] and "no face" in out["reason"]
+
+
+def test_a_hand_over_part_of_the_face_is_not_taken_for_no_face():
+    """The fit's patches under a hand score high; the face check scores the points the mesh sees."""
+    v = MESH.vertices.astype(np.float64)
+    anchor = v[MESH.feature_index]
+    scores = np.full(len(anchor), 0.6, np.float32)
+    covered = np.arange(len(anchor)) >= len(anchor) - 14  # the last points (the mouth) under the hand
+    scores[covered] = 3.0
+    visibility = np.ones(len(v), np.float32)
+    visibility[MESH.feature_index[covered]] = 0.1
+    assert scores.mean() > TrackingMonitor.Params().max_anchor_score
+    assert not _step(_monitor(), 0, v, anchor=anchor, anchor_score=float(scores.mean()))["valid"]
+    out = _step(_monitor(), 0, v, anchor=anchor, anchor_score=float(scores.mean()),
+                anchor_point_scores=scores, visibility=visibility)
+    assert out["valid"], out["reason"]
+    scores[:] = 3.0  # what the mesh sees is no face either
+    out = _step(_monitor(), 0, v, anchor=anchor, anchor_point_scores=scores, visibility=visibility)
+    assert not out["valid"] and "no face" in out["reason"]
+
+
+def test_the_visible_score_falls_back_to_all_points_when_few_are_visible():
+    from nodeflow_capture.tracking_monitor import visible_score
+
+    scores = np.array([1.0, 1.0, 1.0, 5.0])
+    assert visible_score(scores, np.array([1.0, 1.0, 1.0, 0.0])) == 1.0
+    assert visible_score(scores, np.array([0.0, 0.0, 0.0, 0.0])) == 2.0

@@ -76,3 +76,22 @@ def test_among_fallback_boxes_the_best_fit_is_kept_and_small_boxes_are_not_tried
         checked += chosen is true_box
         errors.append(nme(fit.points, truth).mean())
     assert checked >= 6 and np.median(errors) < 0.08
+
+
+def test_point_scores_are_high_where_a_hand_covers_the_landmarks(shared_data):
+    """A textured patch pasted over the mouth: the mouth's landmarks score high, the eyes' do not."""
+    model = ASMModel.load()
+    rng = np.random.default_rng(2)
+    mouth, eyes, raised = np.arange(48, 68), np.arange(36, 48), []
+    for face in _validation_faces(shared_data, model, 6):
+        gray, truth = face.load()
+        fit = fit_asm(model, gray, truth)
+        assert fit.point_scores.shape == (68,) and np.isclose(fit.score, fit.point_scores.mean())
+        covered = gray.copy()
+        x0, y0 = np.floor(truth[mouth].min(axis=0) - 4).astype(int)
+        x1, y1 = np.ceil(truth[mouth].max(axis=0) + 4).astype(int)
+        covered[y0:y1, x0:x1] = rng.integers(60, 200, (y1 - y0, x1 - x0), dtype=np.uint8)
+        hand = fit_asm(model, covered, truth)
+        raised.append(np.median(hand.point_scores[mouth]) / np.median(fit.point_scores[mouth]))
+        assert np.median(hand.point_scores[mouth]) > 1.5 * np.median(hand.point_scores[eyes])
+    assert np.median(raised) > 1.5
