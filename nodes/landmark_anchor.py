@@ -74,6 +74,8 @@ class LandmarkAnchor(Node):
                                  "(0: never)")
         contour: str = Field("jaw", description="markup group of the contour points (on a turned face a "
                              "landmark model puts them on the silhouette, not on the surface)")
+        contour_confidence: float = Field(0.3, ge=0, le=1, description="confidence of the contour points "
+                                          "on a frontal face (it falls as the head turns)")
         turn_scale: float = Field(0.15, gt=0, description="head turn at which the contour points' "
                                   "confidence halves: nose-tip offset from the eye-corner midpoint along "
                                   "the eye line, share of the eye-corner distance (about 15 degrees)")
@@ -116,20 +118,24 @@ class LandmarkAnchor(Node):
         self._previous: np.ndarray | None = None
 
     def _confidence(self, points: np.ndarray) -> np.ndarray:
-        """(H,) float32: 1, and ``1 / (1 + (turn / turn_scale)⁴)`` for the contour points.
+        """(H,) float32: 1, and ``contour_confidence / (1 + (turn / turn_scale)⁴)`` for the contour points.
 
         ``turn`` is the nose tip's offset from the middle of the outer eye
         corners along the eye line, over their distance, measured on
         ``points`` (the tracked ones): about 0 for a frontal face and 0.3 at a
         30° head turn, where the contour points of a landmark fit lie on the
-        silhouette and no longer on the skin the mesh vertices follow.
+        silhouette and no longer on the skin the mesh vertices follow. Even on
+        a frontal face a landmark model's contour is its least certain part
+        (there is no feature along the jaw, only an edge): with confidence 1
+        the 3D head-turn clip's visible vertices were 0.41 / 5.1 px (median /
+        p95), 0.38 / 4.0 with 0.3, and carphone 4.02 / 4.00 % NME.
         """
         nose, left, right = points[self._turn_points]
         axis = right - left
         iod = max(float(np.linalg.norm(axis)), 1e-9)
         turn = float((nose - 0.5 * (left + right)) @ axis) / iod**2
         out = np.ones(len(points), np.float32)
-        out[self._contour] = 1.0 / (1.0 + (turn / self.params.turn_scale) ** 4)
+        out[self._contour] = self.params.contour_confidence / (1.0 + (turn / self.params.turn_scale) ** 4)
         return out
 
     def _debiased(self, fit: np.ndarray) -> np.ndarray:

@@ -49,7 +49,10 @@ class LMParams(BaseModel):
     iterations: int = Field(2, ge=1, le=100, description="most LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
-    photometric: bool = Field(True, description="fit a global gain and bias per frame")
+    photometric: bool = Field(True, description="fit a gain and bias between the reference and the frame")
+    shading: Literal["global", "planar"] = Field("planar", description="with photometric: one gain and "
+                                                 "bias per frame, or each a plane over the face (a light "
+                                                 "moving over it)")
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
     max_pixels: int = Field(15000, ge=0, description="most reference pixels: a larger face is sampled "
@@ -152,7 +155,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         """Cost, gradient, Hessian bands and visibility at ``pos``; without ``derivatives`` (the last
         candidate, whose cost alone decides) the gradient and bands are None when the data term
         gives its trace without them."""
-        cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, params.photometric,
+        cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, shading,
                                               params.robust, occlusion, prior, derivatives)
         if grad is None:
             bands, curvature = None, blocks / model.n  # the mean of the Hessian's diagonal
@@ -177,6 +180,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
                 bands[u, model.rank] += anchor_scale * adiag
         return cost, grad, bands, seen
 
+    shading = params.shading if params.photometric else "none"
     anchor_scale, width, slack = 0.0, 1.0, 0.0
     if anchor is not None and params.anchor_weight > 0:
         anchor = np.asarray(anchor, np.float64)
@@ -187,7 +191,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     candidates = [np.asarray(s, np.float64) for s in starts]
     stack = frame_stack(frame, search_box(candidates + [x_prev], frame.shape))
     if len(candidates) > 1:
-        x = min(candidates, key=lambda c: data_cost(refs, stack, c, term, params.photometric, prior))
+        x = min(candidates, key=lambda c: data_cost(refs, stack, c, term, shading, prior))
     else:
         x = candidates[0]
     if params.fold_free and folded(x, triangles, areas, ratio).any() \
@@ -196,7 +200,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     x = x.copy()
     occlusion = None
     if params.occlusion > 0 and term.occlusion:
-        occlusion = (params.occlusion, residual_scale(refs, stack, x, params.photometric, prior))
+        occlusion = (params.occlusion, residual_scale(refs, stack, x, shading, prior))
     cost, grad, bands, seen = evaluate(x)
     mu = 1e-3
     for iteration in range(params.iterations):

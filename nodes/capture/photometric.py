@@ -5,7 +5,8 @@ A :class:`Reference` is an image with the pixel table of the mesh on it;
 blocks of E_data at given vertex positions for the three data terms
 (``triangle_sum``: the paper's eq. 2; ``per_pixel``: Sibbing et al.;
 ``normalised``: per pixel after subtracting each triangle's mean), with an
-optional global gain and bias and a Huber weight.
+optional gain and bias (``shading``: one pair per frame, or a pair linear in
+the position on the face) and a Huber weight.
 """
 
 from __future__ import annotations
@@ -90,6 +91,12 @@ class Reference:
     pair_matrix: sp.csr_matrix
     triangle_scale: float
     bary_square: np.ndarray
+    shading_basis: np.ndarray
+
+
+SHADING = ("none", "global", "planar")
+"""The gain and bias between a reference and a frame: none, one pair per frame, or a pair that is a
+linear function of the pixel's position on the face (a light moving over it, a shadow's edge)."""
 
 
 def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
@@ -122,7 +129,17 @@ def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
     covered = table.counts[table.counts > 0]
     scale = 1.0 / max(float(covered.mean()), 1.0) if covered.size else 1.0
     return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair, scale,
-                     (b.astype(np.float64) ** 2).sum(axis=1))
+                     (b.astype(np.float64) ** 2).sum(axis=1), shading_basis(table.xy))
+
+
+def shading_basis(xy: np.ndarray) -> np.ndarray:
+    """(N, 3) [1, u, v] of reference pixels (N, 2): their position, centred and over the RMS radius."""
+    xy = np.asarray(xy, np.float64)
+    if not len(xy):
+        return np.zeros((0, 3))
+    d = xy - xy.mean(axis=0)
+    radius = max(float(np.sqrt((d**2).sum(axis=1).mean())), 1e-9)
+    return np.c_[np.ones(len(xy)), d / radius]
 
 
 def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
@@ -154,35 +171,43 @@ def robust_scale(r: np.ndarray) -> float:
     return float(np.partition(a, k)[k]) / 0.3186 + 1e-6 if len(a) else 1.0
 
 
-def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
-    """Weighted least-squares gain and bias taking ``value`` closest to ``intensity``."""
-    total = float(weights.sum())
-    if total <= 1e-9:
-        return 1.0, 0.0
-    vm, im = float(weights @ value) / total, float(weights @ intensity) / total
-    var = float(weights @ (value - vm) ** 2) / total
-    gain = float(weights @ ((value - vm) * (intensity - im))) / total / var if var > 1e-9 else 1.0
-    return gain, im - gain * vm
+def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray,
+               basis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least-squares gain and bias per pixel (N,) taking ``value`` closest to ``intensity``.
+
+    Both are linear in the (N, k) ``basis``: a column of ones alone (k = 1)
+    is one gain and bias; ``[1, u, v]`` (k = 3) a plane of each over the face.
+    """
+    design = np.c_[value[:, None] * basis, basis]
+    k = basis.shape[1]
+    normal = (design * weights[:, None]).T @ design
+    if float(weights.sum()) <= 1e-9 or np.linalg.cond(normal) > 1e12:
+        return np.ones(len(value)), np.zeros(len(value))
+    coef = np.linalg.solve(normal, (design * weights[:, None]).T @ intensity)
+    return basis @ coef[:k], basis @ coef[k:]
 
 
-def _photometric_residual(ref: Reference, s: np.ndarray, photometric: bool,
-                          prior: np.ndarray | None = None) -> tuple[np.ndarray, float]:
-    """Residual I_r − (gain·I + bias) per pixel (N,), and the gain.
+def _photometric_residual(ref: Reference, s: np.ndarray, shading: str,
+                          prior: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | float]:
+    """Residual I_r − (gain·I + bias) per pixel (N,), and the gain (per pixel (N,), or 1.0).
 
-    The gain and bias are fitted robustly: weighted by ``prior`` (F,), the
-    triangles' visibility on the previous frame (an occluder there does not
-    take part), then once more with pixels of large residual weighed down
-    (a Cauchy weight at 2.5 robust standard deviations), so a hand over a
-    large part of the face does not bend them.
+    ``shading`` is one of :data:`SHADING`. The gain and bias are fitted
+    robustly: one pair weighted by ``prior`` (F,), the triangles' visibility
+    on the previous frame (an occluder there does not take part), then the
+    model's with pixels of large residual after it weighed down (a Cauchy
+    weight at 2.5 robust standard deviations), so a hand over a large part of
+    the face does not bend them — a plane fitted first would lean towards a
+    hand coming in, and the hand's triangles would match.
     """
     value = s[:, 0]
-    if not photometric or len(value) <= 2:
+    basis = ref.shading_basis if shading == "planar" else ref.shading_basis[:, :1]
+    if shading == "none" or len(value) <= 2 * basis.shape[1]:
         return ref.intensity - value, 1.0
     weights = np.ones(len(value)) if prior is None else np.asarray(prior, np.float64)[ref.table.triangle]
-    gain, bias = _gain_bias(value, ref.intensity, weights)
+    gain, bias = _gain_bias(value, ref.intensity, weights, ref.shading_basis[:, :1])
     r = ref.intensity - (gain * value + bias)
     scale = robust_scale(r)
-    gain, bias = _gain_bias(value, ref.intensity, weights / (1.0 + (r / (2.5 * scale)) ** 2))
+    gain, bias = _gain_bias(value, ref.intensity, weights / (1.0 + (r / (2.5 * scale)) ** 2), basis)
     return ref.intensity - (gain * value + bias), gain
 
 
@@ -264,26 +289,26 @@ DATA_TERMS: dict[str, DataTerm] = {
 and a value of ``LMParams.data_term``."""
 
 
-def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, term: DataTerm, photometric: bool,
+def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, term: DataTerm, shading: str,
               prior: np.ndarray | None = None) -> float:
     """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
     cost = 0.0
     for ref in refs:
         s = stack.sample_intensity(ref.table.warp(x)).astype(np.float64)
-        cost += term.cost(ref, _photometric_residual(ref, s, photometric, prior)[0])
+        cost += term.cost(ref, _photometric_residual(ref, s, shading, prior)[0])
     return cost
 
 
-def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, photometric: bool,
+def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, shading: str,
                    prior: np.ndarray | None = None) -> float:
     """Robust standard deviation (:func:`robust_scale`) of the per-pixel residual at (V, 2) positions."""
     r = np.concatenate([_photometric_residual(ref, stack.sample_intensity(ref.table.warp(x))
-                                              .astype(np.float64), photometric, prior)[0] for ref in refs])
+                                              .astype(np.float64), shading, prior)[0] for ref in refs])
     return robust_scale(r)
 
 
 def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np.ndarray,
-               term: DataTerm, photometric: bool, robust: float = 0.0,
+               term: DataTerm, shading: str, robust: float = 0.0,
                occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None,
                derivatives: bool = True
                ) -> tuple[float, np.ndarray | None, np.ndarray | float, np.ndarray | None]:
@@ -307,8 +332,8 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
     visibility = None
     for ref in refs:
         s = stack.sample(ref.table.warp(x)).astype(np.float64)
-        r, gain = _photometric_residual(ref, s, photometric, prior)
-        g = gain * s[:, 1:]
+        r, gain = _photometric_residual(ref, s, shading, prior)
+        g = s[:, 1:] * np.reshape(gain, (-1, 1))
         robust_cost = None
         if occlusion is not None and term.occlusion:
             c, sigma = occlusion

@@ -1,10 +1,16 @@
-"""The photometric data term: a cost-only evaluation agrees with the full one."""
+"""The photometric data term: a cost-only evaluation agrees with the full one; shading models."""
 
 from __future__ import annotations
 
 import numpy as np
 from nodeflow_capture.capture.mesh_model import MeshModel
-from nodeflow_capture.capture.photometric import DATA_TERMS, data_terms, frame_stack, make_reference
+from nodeflow_capture.capture.photometric import (
+    DATA_TERMS,
+    data_cost,
+    data_terms,
+    frame_stack,
+    make_reference,
+)
 from nodeflow_capture.face_images import load_face
 from nodeflow_capture.types import Frame
 
@@ -23,8 +29,8 @@ def _setting():
 def test_the_cost_only_evaluation_gives_the_same_cost_and_the_hessian_trace():
     model, ref, stack, x = _setting()
     term = DATA_TERMS["per_pixel"]
-    cost, _, blocks, seen = data_terms(model, [ref], stack, x, term, True, occlusion=(2.0, 5.0))
-    cost2, grad2, trace, seen2 = data_terms(model, [ref], stack, x, term, True, occlusion=(2.0, 5.0),
+    cost, _, blocks, seen = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0))
+    cost2, grad2, trace, seen2 = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0),
                                             derivatives=False)
     assert grad2 is None and np.isclose(cost2, cost, rtol=1e-12)
     assert np.allclose(seen2, seen)
@@ -34,7 +40,7 @@ def test_the_cost_only_evaluation_gives_the_same_cost_and_the_hessian_trace():
 
 def test_a_term_without_a_trace_always_gives_its_derivatives():
     model, ref, stack, x = _setting()
-    _, grad, blocks, _ = data_terms(model, [ref], stack, x, DATA_TERMS["triangle_sum"], True,
+    _, grad, blocks, _ = data_terms(model, [ref], stack, x, DATA_TERMS["triangle_sum"], "global",
                                        derivatives=False)
     assert grad is not None and blocks.shape == (len(MESH.triangles), 6, 6)
 
@@ -47,3 +53,19 @@ def test_a_large_face_is_sampled_more_sparsely_up_to_the_pixel_limit():
     capped = make_reference(frame, MESH.vertices, MESH.triangles, step=1, max_pixels=quarter)
     assert len(capped.intensity) <= quarter * 1.05
     assert len(capped.intensity) >= len(every.intensity) // 12
+
+
+def test_a_light_across_the_face_is_matched_by_the_planar_shading():
+    """A gain ramp left to right: the planar model explains it, one gain and bias per frame does not
+    (a hand is not explained away: tests/nodes/test_occlusion.py)."""
+    image, _ = load_face("astronaut", None)
+    ref = make_reference(Frame(0, 0.0, image), MESH.vertices, MESH.triangles, step=2)
+    x = MESH.vertices.astype(np.float64)
+    lo, hi = x.min(axis=0), x.max(axis=0)
+    ramp = 0.7 + 0.6 * (np.arange(image.shape[1]) - lo[0]) / (hi[0] - lo[0])
+    lit = np.clip(image.astype(np.float64) * ramp[None, :, None], 0, 255).astype(np.uint8)
+    stack = frame_stack(Frame(1, 1 / 30, lit))
+    term = DATA_TERMS["per_pixel"]
+    plain = data_cost([ref], frame_stack(Frame(1, 1 / 30, image)), x, term, "global")
+    planar, single = (data_cost([ref], stack, x, term, shading) for shading in ("planar", "global"))
+    assert single > 20 * max(plain, 1.0) and planar < 0.1 * single
