@@ -92,9 +92,12 @@ class Reference:
     triangle_scale: float
     bary_square: np.ndarray
     shading_basis: np.ndarray
+    shading_products: np.ndarray
 
 
 SHADING = ("none", "global", "planar")
+SHADING_STEP = 4
+"""The planar shading's six parameters are fitted on every 4th reference pixel (thousands remain)."""
 """The gain and bias between a reference and a frame: none, one pair per frame, or a pair that is a
 linear function of the pixel's position on the face (a light moving over it, a shadow's edge)."""
 
@@ -129,17 +132,21 @@ def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
     covered = table.counts[table.counts > 0]
     scale = 1.0 / max(float(covered.mean()), 1.0) if covered.size else 1.0
     return Reference(table, frame.gray[ij[:, 1], ij[:, 0]].astype(np.float64), ones, bary, pair, scale,
-                     (b.astype(np.float64) ** 2).sum(axis=1), shading_basis(table.xy))
+                     (b.astype(np.float64) ** 2).sum(axis=1), *shading_basis(table.xy))
 
 
-def shading_basis(xy: np.ndarray) -> np.ndarray:
-    """(N, 3) [1, u, v] of reference pixels (N, 2): their position, centred and over the RMS radius."""
+def shading_basis(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) [1, u, v] of reference pixels (N, 2) — their position, centred and over the RMS
+    radius — and the (M, 6) pairwise products ``b_i b_j`` (i ≤ j) of every :data:`SHADING_STEP`-th
+    pixel, for the planar shading's fit."""
     xy = np.asarray(xy, np.float64)
     if not len(xy):
-        return np.zeros((0, 3))
+        return np.zeros((0, 3)), np.zeros((0, 6))
     d = xy - xy.mean(axis=0)
     radius = max(float(np.sqrt((d**2).sum(axis=1).mean())), 1e-9)
-    return np.c_[np.ones(len(xy)), d / radius]
+    basis = np.c_[np.ones(len(xy)), d / radius]
+    sparse = basis[::SHADING_STEP]
+    return basis, np.stack([sparse[:, i] * sparse[:, j] for i, j in _PAIRS], axis=1)
 
 
 def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
@@ -172,19 +179,34 @@ def robust_scale(r: np.ndarray) -> float:
 
 
 def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray,
-               basis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted least-squares gain and bias per pixel (N,) taking ``value`` closest to ``intensity``.
+               basis: np.ndarray | None = None, products: np.ndarray | None = None
+               ) -> tuple[np.ndarray | float, np.ndarray | float]:
+    """Weighted least-squares gain and bias taking ``value`` closest to ``intensity`` (N,).
 
-    Both are linear in the (N, k) ``basis``: a column of ones alone (k = 1)
-    is one gain and bias; ``[1, u, v]`` (k = 3) a plane of each over the face.
+    Without ``basis``: one gain and bias (floats). With the (N, 3) ``basis``
+    ``[1, u, v]`` and the (M, 6) pairwise ``products`` of every
+    :data:`SHADING_STEP`-th row (:func:`shading_basis`): a plane of each over
+    the face, per pixel (N,) — six parameters, fitted on those M pixels by
+    6x6 normal equations from two matrix products.
     """
-    design = np.c_[value[:, None] * basis, basis]
-    k = basis.shape[1]
-    normal = (design * weights[:, None]).T @ design
-    if float(weights.sum()) <= 1e-9 or np.linalg.cond(normal) > 1e12:
+    total = float(weights.sum())
+    if basis is None:
+        if total <= 1e-9:
+            return 1.0, 0.0
+        vm, im = float(weights @ value) / total, float(weights @ intensity) / total
+        var = float(weights @ (value - vm) ** 2) / total
+        gain = float(weights @ ((value - vm) * (intensity - im))) / total / var if var > 1e-9 else 1.0
+        return gain, im - gain * vm
+    w, v, i = (a[::SHADING_STEP] for a in (weights, value, intensity))
+    wv = w * v
+    sums = products.T @ np.stack([wv * v, wv, w], axis=1)  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
+    pairs = sums[_PAIR_INDEX]  # (3, 3, 3)
+    normal = np.block([[pairs[..., 0], pairs[..., 1]], [pairs[..., 1], pairs[..., 2]]])
+    rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
+    if total <= 1e-9 or np.linalg.cond(normal) > 1e12:
         return np.ones(len(value)), np.zeros(len(value))
-    coef = np.linalg.solve(normal, (design * weights[:, None]).T @ intensity)
-    return basis @ coef[:k], basis @ coef[k:]
+    coef = np.linalg.solve(normal, rhs)
+    return basis @ coef[:3], basis @ coef[3:]
 
 
 def _photometric_residual(ref: Reference, s: np.ndarray, shading: str,
@@ -200,14 +222,17 @@ def _photometric_residual(ref: Reference, s: np.ndarray, shading: str,
     hand coming in, and the hand's triangles would match.
     """
     value = s[:, 0]
-    basis = ref.shading_basis if shading == "planar" else ref.shading_basis[:, :1]
-    if shading == "none" or len(value) <= 2 * basis.shape[1]:
+    if shading == "none" or len(value) <= 6:
         return ref.intensity - value, 1.0
     weights = np.ones(len(value)) if prior is None else np.asarray(prior, np.float64)[ref.table.triangle]
-    gain, bias = _gain_bias(value, ref.intensity, weights, ref.shading_basis[:, :1])
+    gain, bias = _gain_bias(value, ref.intensity, weights)
     r = ref.intensity - (gain * value + bias)
     scale = robust_scale(r)
-    gain, bias = _gain_bias(value, ref.intensity, weights / (1.0 + (r / (2.5 * scale)) ** 2), basis)
+    robust = weights / (1.0 + (r / (2.5 * scale)) ** 2)
+    if shading == "planar":
+        gain, bias = _gain_bias(value, ref.intensity, robust, ref.shading_basis, ref.shading_products)
+    else:
+        gain, bias = _gain_bias(value, ref.intensity, robust)
     return ref.intensity - (gain * value + bias), gain
 
 
