@@ -20,6 +20,7 @@ from nodeflow_capture.capture.photometric import (
     data_cost,
     data_terms,
     frame_stack,
+    photometric_residuals,
     residual_scale,
 )
 from nodeflow_capture.geometry import rms_radius
@@ -190,17 +191,24 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     triangles, areas, ratio = model.mesh.triangles, model.reference_areas, params.min_area_ratio
     candidates = [np.asarray(s, np.float64) for s in starts]
     stack = frame_stack(frame, search_box(candidates + [x_prev], frame.shape))
-    if len(candidates) > 1:
-        x = min(candidates, key=lambda c: data_cost(refs, stack, c, term, shading, prior))
+    robust_data = params.occlusion > 0 and term.occlusion
+    residuals = None
+    if len(candidates) > 1 or robust_data:
+        each = [photometric_residuals(refs, stack, c, shading, prior) for c in candidates]
+        best = int(np.argmin([data_cost(refs, r, term) for r in each])) if len(candidates) > 1 else 0
+        x, residuals = candidates[best], each[best]
     else:
         x = candidates[0]
     if params.fold_free and folded(x, triangles, areas, ratio).any() \
             and not folded(x_prev, triangles, areas, ratio).any():
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
+        residuals = None
     x = x.copy()
     occlusion = None
-    if params.occlusion > 0 and term.occlusion:
-        occlusion = (params.occlusion, residual_scale(refs, stack, x, shading, prior))
+    if robust_data:
+        if residuals is None:
+            residuals = photometric_residuals(refs, stack, x, shading, prior)
+        occlusion = (params.occlusion, residual_scale(residuals))
     cost, grad, bands, seen = evaluate(x)
     mu = 1e-3
     for iteration in range(params.iterations):

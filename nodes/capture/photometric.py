@@ -314,22 +314,21 @@ DATA_TERMS: dict[str, DataTerm] = {
 and a value of ``LMParams.data_term``."""
 
 
-def data_cost(refs: list[Reference], stack: FrameStack, x: np.ndarray, term: DataTerm, shading: str,
-              prior: np.ndarray | None = None) -> float:
-    """E_data alone at (V, 2) positions (no derivatives): to pick the best starting point cheaply."""
-    cost = 0.0
-    for ref in refs:
-        s = stack.sample_intensity(ref.table.warp(x)).astype(np.float64)
-        cost += term.cost(ref, _photometric_residual(ref, s, shading, prior)[0])
-    return cost
+def photometric_residuals(refs: list[Reference], stack: FrameStack, x: np.ndarray, shading: str,
+                          prior: np.ndarray | None = None) -> list[np.ndarray]:
+    """Per reference, the per-pixel residual (N,) after the gain and bias at (V, 2) positions."""
+    return [_photometric_residual(ref, stack.sample_intensity(ref.table.warp(x)).astype(np.float64),
+                                  shading, prior)[0] for ref in refs]
 
 
-def residual_scale(refs: list[Reference], stack: FrameStack, x: np.ndarray, shading: str,
-                   prior: np.ndarray | None = None) -> float:
-    """Robust standard deviation (:func:`robust_scale`) of the per-pixel residual at (V, 2) positions."""
-    r = np.concatenate([_photometric_residual(ref, stack.sample_intensity(ref.table.warp(x))
-                                              .astype(np.float64), shading, prior)[0] for ref in refs])
-    return robust_scale(r)
+def data_cost(refs: list[Reference], residuals: list[np.ndarray], term: DataTerm) -> float:
+    """E_data alone from :func:`photometric_residuals` (no derivatives): to pick a start cheaply."""
+    return float(sum(term.cost(ref, r) for ref, r in zip(refs, residuals, strict=True)))
+
+
+def residual_scale(residuals: list[np.ndarray]) -> float:
+    """Robust standard deviation (:func:`robust_scale`) of :func:`photometric_residuals`."""
+    return robust_scale(np.concatenate(residuals))
 
 
 def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np.ndarray,

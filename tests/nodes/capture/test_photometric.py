@@ -10,6 +10,7 @@ from nodeflow_capture.capture.photometric import (
     data_terms,
     frame_stack,
     make_reference,
+    photometric_residuals,
 )
 from nodeflow_capture.face_images import load_face
 from nodeflow_capture.types import Frame
@@ -66,6 +67,9 @@ def test_a_light_across_the_face_is_matched_by_the_planar_shading():
     lit = np.clip(image.astype(np.float64) * ramp[None, :, None], 0, 255).astype(np.uint8)
     stack = frame_stack(Frame(1, 1 / 30, lit))
     term = DATA_TERMS["per_pixel"]
-    plain = data_cost([ref], frame_stack(Frame(1, 1 / 30, image)), x, term, "global")
-    planar, single = (data_cost([ref], stack, x, term, shading) for shading in ("planar", "global"))
+    def cost(stack, shading):
+        return data_cost([ref], photometric_residuals([ref], stack, x, shading), term)
+
+    plain = cost(frame_stack(Frame(1, 1 / 30, image)), "global")
+    planar, single = cost(stack, "planar"), cost(stack, "global")
     assert single > 20 * max(plain, 1.0) and planar < 0.1 * single
