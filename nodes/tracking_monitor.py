@@ -22,6 +22,8 @@ declares the face lost:
   the face the landmark fit sees. With ``anchor_confidence`` only the points
   the estimate trusts at least half are compared: on a turned face the fit
   puts its contour points on the silhouette, not on the skin the mesh follows;
+  with ``visibility`` only the points whose vertices are visible (the fit of a
+  covered point is a guess); all of them when fewer than a quarter remain;
 * the landmark fit's ``anchor_score`` exceeds ``max_anchor_score``: what the
   mesh covers does not look like a face (the periodic face check). With
   ``anchor_point_scores`` and ``visibility`` the score is the mean over the
@@ -157,8 +159,10 @@ class TrackingMonitor(Node):
             trusted = np.ones(len(anchor), bool)
             if anchor_confidence is not None and len(anchor_confidence) == len(anchor):
                 trusted = np.asarray(anchor_confidence) >= 0.5
-                if trusted.sum() < len(anchor) // 2:
-                    trusted[:] = True
+            if visibility is not None:
+                trusted &= np.asarray(visibility)[mesh.feature_index] >= 0.5
+            if trusted.sum() < len(anchor) // 4:
+                trusted[:] = True
             gap = median_distance(vertices[mesh.feature_index][trusted], anchor[trusted])
             if gap > p.max_disagreement * rms_radius(anchor):
                 return "tracked features and landmark fit disagree"

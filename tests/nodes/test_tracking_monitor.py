@@ -95,3 +95,15 @@ def test_the_visible_score_falls_back_to_all_points_when_few_are_visible():
     scores = np.array([1.0, 1.0, 1.0, 5.0])
     assert visible_score(scores, np.array([1.0, 1.0, 1.0, 0.0])) == 1.0
     assert visible_score(scores, np.array([0.0, 0.0, 0.0, 0.0])) == 2.0
+
+
+def test_covered_points_are_left_out_of_the_disagreement():
+    """Under a hand the landmark fit is a guess: where the mesh sees no face it is not compared."""
+    v = MESH.vertices.astype(np.float64)
+    anchor = v[MESH.feature_index].copy()
+    covered = np.arange(len(anchor)) >= len(anchor) - 24  # more than half the points under the hand
+    anchor[covered] += [25.0, 0.0]
+    visibility = np.ones(len(v), np.float32)
+    assert not _step(_monitor(), 0, v, anchor=anchor, visibility=visibility)["valid"]
+    visibility[MESH.feature_index[covered]] = 0.1
+    assert _step(_monitor(), 0, v, anchor=anchor, visibility=visibility)["valid"]
