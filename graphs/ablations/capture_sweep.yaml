@@ -52,9 +52,12 @@ variants:
           capture/lm.lam=10, capture/lm.reference=previous]
   "no landmark anchor (pure tracking)": {set: [capture/anchor.variant=none]}
   "landmark anchor on every 2nd frame": {set: [capture/anchor.every=2]}
+  "landmark anchor posed on the previous fit": {set: [capture/anchor.start=previous]}
+  "landmark anchor's contour at full confidence": {set: [capture/anchor.contour_confidence=1]}
   "no occlusion handling (least squares)": {set: [capture/lm.occlusion=0]}
   "no fold constraint": {set: [capture/lm.fold_free=false]}
   "LM reference: keyframes": {set: [capture/lm.reference=keyframes]}
+  "LM shading: one gain and bias per frame": {set: [capture/lm.shading=global]}
   "LM data: triangle sum (the paper)": {set: [capture/lm.data_term=triangle_sum]}
   "LM data: normalised": {set: [capture/lm.data_term=normalised]}
   "LM smoothness: umbrella on frame motion, λ = 10": {set: [capture/lm.smoothness=vector, capture/lm.lam=10]}
