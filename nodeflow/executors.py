@@ -5,7 +5,9 @@ runs into; :func:`run_task` runs one (importable, so Dask workers — separate
 processes — can run it) and returns a plain dict that never raises: a clip
 that fails is reported with its error and the others go on. A task whose
 folder already holds a successful run of the same graph, inputs and
-overrides is skipped (``status: "done"``) unless forced.
+overrides — and the same code: every node's type, source and resolved
+parameters (:func:`graph_token`) — is skipped (``status: "done"``) unless
+forced.
 
 Executors: ``local`` (one after the other in this process) and ``dask``
 (``dask.distributed``: a :class:`~distributed.LocalCluster` of worker
@@ -24,11 +26,12 @@ from typing import Any
 
 from tqdm import tqdm
 
-from nodeflow.cache import Cache, file_token
+from nodeflow.cache import Cache, code_hash, digest, file_token
 from nodeflow.errors import EXIT_INVALID, EXIT_RUNTIME, GraphInvalid, NodeflowError, UsageError
 from nodeflow.graph import load_graph
 from nodeflow.runs import combined_exit_code, run_graph
 from nodeflow.signals import Interrupted, finalising, handling_signals, stop_requested
+from nodeflow.validate import CompiledGraph
 
 TASK_FILE = "task.json"
 ATTEMPTS_FILE = ".attempts"
@@ -52,15 +55,26 @@ class Task:
     labels: dict[str, str] = field(default_factory=dict)
     stop_file: str | None = None
 
-    def identity(self) -> dict[str, Any]:
-        """What makes a finished run of this task reusable: also the size and mtime of input files.
+    def identity(self, graph: CompiledGraph) -> dict[str, Any]:
+        """What makes a finished run of this task reusable: also the size and mtime of input files,
+        and the :func:`graph_token` of its compiled ``graph``.
 
-        A clip replaced by other content (same name) therefore runs again.
+        A clip replaced by other content (same name), an edited node module, an
+        included graph file or a changed default parameter therefore run again.
         """
         return {"graph": str(Path(self.graph).resolve()),
                 "inputs": {k: str(v) for k, v in self.inputs.items()},
                 "files": {k: file_token(v)[1:] for k, v in self.inputs.items() if _is_file(v)},
-                "overrides": list(self.overrides), "mode": self.mode}
+                "overrides": list(self.overrides), "mode": self.mode, "code": graph_token(graph)}
+
+
+def graph_token(graph: CompiledGraph) -> str:
+    """Digest of what a compiled graph runs: per node its id, type, code (:func:`code_hash`),
+    version, resolved parameters and input edges."""
+    return digest([[nid, cn.cls.type_name, code_hash(cn.cls), cn.cls.version,
+                    cn.params.model_dump(mode="json"),
+                    sorted([port, e.src, e.src_port, e.back_edge, e.latest] for port, e in cn.inputs.items())]
+                   for nid, cn in graph.nodes.items()])
 
 
 def _is_file(value: Any) -> bool:
@@ -71,14 +85,20 @@ def _is_file(value: Any) -> bool:
 
 
 def is_done(task: Task) -> bool:
-    """Whether ``task.out_dir`` holds a successful run of this same task."""
+    """Whether ``task.out_dir`` holds a successful run of this same task, by this same code."""
     folder = Path(task.out_dir)
     try:
         manifest = json.loads((folder / "manifest.json").read_text())
         recorded = json.loads((folder / TASK_FILE).read_text())
     except (OSError, json.JSONDecodeError):
         return False
-    return manifest.get("status") == "ok" and recorded == task.identity()
+    if manifest.get("status") != "ok" or recorded.get("code") is None:
+        return False
+    try:
+        graph = load_graph(task.graph, task.inputs, list(task.overrides), folder)
+    except NodeflowError:
+        return False
+    return recorded == task.identity(graph)
 
 
 def run_task(task: Task, force: bool = False) -> dict[str, Any]:
@@ -116,7 +136,7 @@ def run_task(task: Task, force: bool = False) -> dict[str, Any]:
     except Exception as exc:
         result.update(status="failed", exit_code=EXIT_RUNTIME, error=f"{type(exc).__name__}: {exc}")
     if result["status"] == "ok":
-        (folder / TASK_FILE).write_text(json.dumps(task.identity(), indent=1))
+        (folder / TASK_FILE).write_text(json.dumps(task.identity(graph), indent=1))
     (folder / ATTEMPTS_FILE).unlink(missing_ok=True)
     result["seconds"] = round(time.perf_counter() - t0, 3)
     return result

@@ -64,6 +64,20 @@ def test_a_finished_clip_is_skipped_unless_forced(graph, tmp_path):
     assert run_task(changed)["status"] == "ok", "other inputs into the same folder are not 'done'"
 
 
+def test_a_finished_clip_runs_again_when_what_the_graph_runs_changed(graph, tmp_path, monkeypatch):
+    """Same graph file, inputs and overrides — but another default parameter, or edited node code."""
+    task = _tasks(graph, tmp_path, [3])[0]
+    assert run_task(task)["status"] == "ok"
+    graph.write_text(textwrap.dedent(GRAPH).replace("gain: {default: 2.0}", "gain: {default: 3.0}"))
+    assert run_task(task)["status"] == "ok"
+    assert _summaries(tmp_path, [3])[0]["mean"] == 3.0
+    assert run_task(task)["status"] == "done"
+    import nodeflow.executors as executors
+
+    monkeypatch.setattr(executors, "code_hash", lambda cls: "edited")
+    assert run_task(task)["status"] == "ok", "a node module edited since is not 'done'"
+
+
 def test_dask_local_cluster_gives_the_same_results_as_the_local_executor(graph, tmp_path):
     from nodeflow.executors import DaskExecutor
 
