@@ -32,6 +32,8 @@ from nodeflow.ports import Input, Output, Value
 class Metrics3D(Node):
     """3D vertex error against ground truth (mm) and reprojection error (px) of a stereo capture."""
 
+    cacheable = False  # it writes its file on close: taken from the batch cache it would write none
+
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
         path: str = Field("metrics3d.json", description="summary file in the run folder")

@@ -46,6 +46,8 @@ from nodeflow.ports import Input
 class ReferenceMetrics(Node):
     """NME of the tracked feature points against reference landmarks, per frame and over the clip."""
 
+    cacheable = False  # it writes its file on close: taken from the batch cache it would write none
+
     class Params(BaseModel):
         model_config = ConfigDict(extra="forbid")
         reference: str = Field(..., description="reference landmarks .npz (dlib_landmarks, "
