@@ -95,11 +95,8 @@ class Reference:
     shading_products: np.ndarray
 
 
-SHADING = ("none", "global", "planar")
 SHADING_STEP = 4
 """The planar shading's six parameters are fitted on every 4th reference pixel (thousands remain)."""
-"""The gain and bias between a reference and a frame: none, one pair per frame, or a pair that is a
-linear function of the pixel's position on the face (a light moving over it, a shadow's edge)."""
 
 
 def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
@@ -213,7 +210,9 @@ def _photometric_residual(ref: Reference, s: np.ndarray, shading: str,
                           prior: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | float]:
     """Residual I_r − (gain·I + bias) per pixel (N,), and the gain (per pixel (N,), or 1.0).
 
-    ``shading`` is one of :data:`SHADING`. The gain and bias are fitted
+    ``shading``: ``none`` (no gain and bias), ``global`` (one pair per frame)
+    or ``planar`` (a pair that is a linear function of the pixel's position on
+    the face: a light moving over it, a shadow's edge). The gain and bias are fitted
     robustly: one pair weighted by ``prior`` (F,), the triangles' visibility
     on the previous frame (an occluder there does not take part), then the
     model's with pixels of large residual after it weighed down (a Cauchy
