@@ -175,32 +175,33 @@ def robust_scale(r: np.ndarray) -> float:
     return float(np.partition(a, k)[k]) / 0.3186 + 1e-6 if len(a) else 1.0
 
 
-def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray,
-               basis: np.ndarray | None = None, products: np.ndarray | None = None
-               ) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """Weighted least-squares gain and bias taking ``value`` closest to ``intensity`` (N,).
-
-    Without ``basis``: one gain and bias (floats). With the (N, 3) ``basis``
-    ``[1, u, v]`` and the (M, 6) pairwise ``products`` of every
-    :data:`SHADING_STEP`-th row (:func:`shading_basis`): a plane of each over
-    the face, per pixel (N,) — six parameters, fitted on those M pixels by
-    6x6 normal equations from two matrix products.
-    """
+def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
+    """Weighted least-squares gain and bias taking ``value`` closest to ``intensity`` (N,)."""
     total = float(weights.sum())
-    if basis is None:
-        if total <= 1e-9:
-            return 1.0, 0.0
-        vm, im = float(weights @ value) / total, float(weights @ intensity) / total
-        var = float(weights @ (value - vm) ** 2) / total
-        gain = float(weights @ ((value - vm) * (intensity - im))) / total / var if var > 1e-9 else 1.0
-        return gain, im - gain * vm
+    if total <= 1e-9:
+        return 1.0, 0.0
+    vm, im = float(weights @ value) / total, float(weights @ intensity) / total
+    var = float(weights @ (value - vm) ** 2) / total
+    gain = float(weights @ ((value - vm) * (intensity - im))) / total / var if var > 1e-9 else 1.0
+    return gain, im - gain * vm
+
+
+def _planar_gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray,
+                      basis: np.ndarray, products: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per pixel (N,), gain and bias that are each a plane over the face (weighted least squares).
+
+    ``basis`` (N, 3) is ``[1, u, v]`` and ``products`` (M, 6) its pairwise
+    products on every :data:`SHADING_STEP`-th row (:func:`shading_basis`): the
+    six parameters are fitted on those M pixels by 6x6 normal equations from
+    two matrix products.
+    """
     w, v, i = (a[::SHADING_STEP] for a in (weights, value, intensity))
     wv = w * v
     sums = products.T @ np.stack([wv * v, wv, w], axis=1)  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
     pairs = sums[_PAIR_INDEX]  # (3, 3, 3)
     normal = np.block([[pairs[..., 0], pairs[..., 1]], [pairs[..., 1], pairs[..., 2]]])
     rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
-    if total <= 1e-9 or np.linalg.cond(normal) > 1e12:
+    if float(weights.sum()) <= 1e-9 or np.linalg.cond(normal) > 1e12:
         return np.ones(len(value)), np.zeros(len(value))
     coef = np.linalg.solve(normal, rhs)
     return basis @ coef[:3], basis @ coef[3:]
@@ -229,7 +230,7 @@ def _photometric_residual(ref: Reference, s: np.ndarray, shading: str,
     scale = robust_scale(r)
     robust = weights / (1.0 + (r / (2.5 * scale)) ** 2)
     if shading == "planar":
-        gain, bias = _gain_bias(value, ref.intensity, robust, ref.shading_basis, ref.shading_products)
+        gain, bias = _planar_gain_bias(value, ref.intensity, robust, ref.shading_basis, ref.shading_products)
     else:
         gain, bias = _gain_bias(value, ref.intensity, robust)
     return ref.intensity - (gain * value + bias), gain
