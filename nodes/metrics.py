@@ -8,8 +8,12 @@ clip), NME (feature error normalised by the distance between the outer eye
 corners), jitter (mean norm of the second difference of the tracked
 trajectories), drift (median error over the last tenth of the clip divided
 by the median error at frames 5–15; also the last frame's over frame 10's),
-and the error of the vertices far from every feature point (at least a
-quarter of the eye-corner distance away: cheeks, forehead), written to
+the error of the vertices far from every feature point (at least a
+quarter of the eye-corner distance away: cheeks, forehead) and, with
+``covered`` (a synthetic clip's occluder pixels), how the vertices the
+occluder covered come back after it leaves (``occlusion_recovery``: their
+median and p95 error 10 frames after, the frames their median takes to be
+within 1 px), written to
 ``metrics.json`` and reported, with the frames whose mesh has a folded (inverted)
 triangle (``folded_valid_frames``). Without ground truth only jitter and folds
 are computed.
@@ -28,6 +32,7 @@ from typing import Any
 import numpy as np
 from nodeflow_capture.capture.folds import folded
 from nodeflow_capture.evaluation.histogram import ErrorHistogram, drift, last_vs_frame10
+from nodeflow_capture.evaluation.recovery import OcclusionRecovery, covered_points
 from nodeflow_capture.geometry import signed_areas
 from nodeflow_capture.io.run_folder import METRICS_JSON
 from nodeflow_capture.markup import load_markup
@@ -36,7 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow import jsonfile
 from nodeflow.node import Node
-from nodeflow.ports import Input, Output, Value
+from nodeflow.ports import Array, Input, Output, Value
 
 
 class Metrics(Node):
@@ -53,6 +58,8 @@ class Metrics(Node):
     mesh = Input(MESH, description="the mesh (hold it with @latest)")
     vertices = Input(VERTICES, description="tracked vertices, px")
     truth = Input(Value(object), optional=True, description="ground truth: .map(points0)")
+    covered = Input(Array(("H", "W"), "bool"), optional=True, description="the occluder's pixels this "
+                    "frame (a synthetic source's covered): the recovery of the vertices it covers")
     vertex_error = Output(CONFIDENCE, description="per-vertex error this frame, px")
 
     def open(self) -> None:
@@ -66,6 +73,7 @@ class Metrics(Node):
         self._visible, self._hidden = ErrorHistogram(), ErrorHistogram()
         self._per_frame: list[float] = []
         self._iod: list[float] = []
+        self._recovery: OcclusionRecovery | None = None
 
     def _far_vertices(self, mesh: Mesh) -> np.ndarray:
         ref = mesh.vertices.astype(np.float64)
@@ -75,11 +83,12 @@ class Metrics(Node):
         return gap >= 0.25 * iod
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray,
-                truth: Any = None) -> dict[str, Any] | None:
+                truth: Any = None, covered: np.ndarray | None = None) -> dict[str, Any] | None:
         if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
             return None
         if self._mesh is None:
             self._far_mask = self._far_vertices(mesh)
+            self._first_mesh = mesh
         if mesh is not self._mesh:
             self._areas = signed_areas(mesh.vertices, mesh.triangles)
         self._mesh = mesh
@@ -95,7 +104,12 @@ class Metrics(Node):
         self._iod.append(float(np.linalg.norm(eyes[0] - eyes[1])))
         if truth is None:
             return None
-        error = np.linalg.norm(v - truth.map(mesh.vertices), axis=1).astype(np.float32)
+        true = truth.map(mesh.vertices)
+        error = np.linalg.norm(v - true, axis=1).astype(np.float32)
+        if covered is not None and mesh is self._first_mesh:
+            if self._recovery is None:
+                self._recovery = OcclusionRecovery(mesh.n_vertices)
+            self._recovery.add(getattr(truth, "t", self._frames - 1), error, covered_points(covered, true))
         if hasattr(truth, "visible"):
             seen = truth.visible(mesh.vertices.astype(np.float64))
             self._visible.add(error[seen])
@@ -130,6 +144,8 @@ class Metrics(Node):
                 "late_error_px": float(np.median(per_frame[-max(len(per_frame) // 10, 1):])),
                 "per_frame_median_px": per_frame.round(4).tolist(),
             })
+            if self._recovery is not None and (recovery := self._recovery.summary()) is not None:
+                out["occlusion_recovery"] = recovery
             if self._visible.n or self._hidden.n:
                 out["visible_vertex_error_px"] = self._visible.summary()
                 out["hidden_vertex_error_px"] = self._hidden.summary()

@@ -55,6 +55,7 @@ variants:
   "landmark anchor posed on the previous fit": {set: [capture/anchor.start=previous]}
   "landmark anchor's contour at full confidence": {set: [capture/anchor.contour_confidence=1]}
   "no occlusion handling (least squares)": {set: [capture/lm.occlusion=0]}
+  "LM occlusion width": {grid: {capture/lm.occlusion: [1.5, 3]}}
   "no fold constraint": {set: [capture/lm.fold_free=false]}
   "LM reference: keyframes": {set: [capture/lm.reference=keyframes]}
   "LM shading: one gain and bias per frame": {set: [capture/lm.shading=global]}
@@ -82,6 +83,8 @@ report:
     visible vertex median px: visible_vertex_error_px.median
     visible vertex p95 px: visible_vertex_error_px.p95
     hidden vertex median px: hidden_vertex_error_px.median
+    covered vertices median px 10 frames after the hand: occlusion_recovery.median_px_10_frames_after
+    covered vertices p95 px 10 frames after the hand: occlusion_recovery.p95_px_10_frames_after
     real NME mean: nme.mean
     real NME worst valid frame: nme.max
     real valid share: valid_share

@@ -23,4 +23,4 @@ nodes:
     inputs: {frame: src.frame, init: init.points}
   metrics:
     type: Metrics
-    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, truth: src.truth}
+    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, truth: src.truth, covered: src.covered}

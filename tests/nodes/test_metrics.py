@@ -59,3 +59,33 @@ def test_frames_with_a_folded_triangle_are_counted():
     for frame in (points, points + 1.0, flipped, points):
         node.process(0, mesh=mesh, vertices=frame)
     assert node.summary()["folded_valid_frames"] == 1
+
+
+class _ShiftTruth:
+    """Truth of a frame: every frame-0 point moved by ``shift`` px."""
+
+    def __init__(self, t: int, shift: float):
+        self.t, self.shift = t, shift
+
+    def map(self, points0: np.ndarray) -> np.ndarray:
+        return np.asarray(points0, np.float64) + self.shift
+
+
+def test_the_vertices_under_the_covered_pixels_are_followed_after_the_occluder_leaves():
+    rng = np.random.default_rng(3)
+    points = rng.uniform(10, 90, (60, 2)).astype(np.float32)
+    mesh = Mesh(points, np.zeros((1, 3), np.int32), np.arange(44))
+    node = Metrics("m")
+    node.open()
+    left = points[:, 0] < 30
+    mask = np.zeros((100, 100), bool)
+    mask[:, :30] = True
+    for t in range(20):
+        tracked = points.copy()
+        if 5 <= t < 14:
+            tracked[left] += 3.0  # dragged while covered and for a few frames after
+        node.process(0, mesh=mesh, vertices=tracked, truth=_ShiftTruth(t, 0.0),
+                     covered=mask if t < 10 else np.zeros_like(mask))
+    s = node.summary()["occlusion_recovery"]
+    assert s["covered_vertices"] == int(left.sum()) and s["left_frame"] == 10
+    assert s["frames_to_median_1px"] == 4 and s["median_px_10_frames_after"] is None  # frame 20 not tracked
