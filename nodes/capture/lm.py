@@ -168,7 +168,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             sc, sg, sh = smooth(pos, x_prev, params.eps)
             cost = cost + scale * sc
             if bands is not None:
-                grad, bands = grad + scale * sg, bands + scale * sh
+                grad = grad + scale * sg
+                bands += scale * sh  # bands are this evaluation's own array
         nonlocal anchor_scale
         if anchor_scale < 0:
             anchor_scale = params.anchor_weight * max(curvature, 1e-12)
@@ -177,7 +178,6 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             cost = cost + anchor_scale * ac
             if bands is not None:
                 grad = grad + anchor_scale * ag
-                bands = bands.copy()
                 bands[u, model.rank] += anchor_scale * adiag
         return cost, grad, bands, seen
 

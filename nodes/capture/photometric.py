@@ -23,6 +23,8 @@ from nodeflow_capture.types import Frame
 
 _PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
 _PAIR_INDEX = np.array([[_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
+_NORMAL_PAIR = np.tile(_PAIR_INDEX, (2, 2))
+_NORMAL_MOMENT = np.kron([[0, 1], [1, 2]], np.ones((3, 3), np.intp))
 
 
 @dataclass(frozen=True)
@@ -65,11 +67,10 @@ def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> F
         return FrameStack(cv2.merge([frame.gray, gx, gy]), np.zeros(2), frame.gray[:, :, None])
     x0, y0 = max(box[0] - 1, 0), max(box[1] - 1, 0)
     x1, y1 = min(box[2] + 2, w), min(box[3] + 2, h)
-    gray = frame.gray[y0:y1, x0:x1]
+    gray = np.ascontiguousarray(frame.gray[y0:y1, x0:x1])
     gx = cv2.Scharr(gray, cv2.CV_32F, 1, 0, scale=1.0 / 32.0)
     gy = cv2.Scharr(gray, cv2.CV_32F, 0, 1, scale=1.0 / 32.0)
-    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64),
-                      np.ascontiguousarray(gray)[:, :, None])
+    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64), gray[:, :, None])
 
 
 @dataclass
@@ -198,10 +199,12 @@ def _planar_gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndar
     w, v, i = (a[::SHADING_STEP] for a in (weights, value, intensity))
     wv = w * v
     sums = products.T @ np.stack([wv * v, wv, w], axis=1)  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
-    pairs = sums[_PAIR_INDEX]  # (3, 3, 3)
-    normal = np.block([[pairs[..., 0], pairs[..., 1]], [pairs[..., 1], pairs[..., 2]]])
+    normal = sums[_NORMAL_PAIR, _NORMAL_MOMENT]  # [[Σ w v² bbᵀ, Σ w v bbᵀ], [Σ w v bbᵀ, Σ w bbᵀ]]
     rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
-    if float(weights.sum()) <= 1e-9 or np.linalg.cond(normal) > 1e12:
+    if float(weights.sum()) <= 1e-9:
+        return np.ones(len(value)), np.zeros(len(value))
+    eigen = np.linalg.eigvalsh(normal)  # ascending; the condition number is their ratio
+    if not eigen[0] > 1e-12 * eigen[-1]:
         return np.ones(len(value)), np.zeros(len(value))
     coef = np.linalg.solve(normal, rhs)
     return basis @ coef[:3], basis @ coef[3:]
