@@ -27,8 +27,11 @@ declares the face lost:
 * the landmark fit's ``anchor_score`` exceeds ``max_anchor_score``: what the
   mesh covers does not look like a face (the periodic face check). With
   ``anchor_point_scores`` and ``visibility`` the score is the mean over the
-  feature points whose vertices are visible: a hand over the mouth makes the
-  mouth's patches unlike a face, not the face under the mesh.
+  feature points whose vertices clearly match (visibility ≥
+  ``face_check_visibility``): a hand over the mouth makes the mouth's patches
+  unlike a face, not the face under the mesh — and the edge of a hand whose
+  colour is close to the skin's is only half marked (the 3D hand clip was
+  declared "no face" at frame 79 with the points of visibility ≥ 0.5).
 
 A lost face stays lost until a new mesh arrives (a re-detection): frames in
 between are invalid and their vertices are withheld, never invented.
@@ -57,14 +60,15 @@ from nodeflow.node import Node
 from nodeflow.ports import Input, Output, Value
 
 
-def visible_score(point_scores: np.ndarray, visibility: np.ndarray, least: float = 0.25) -> float:
-    """Mean of the (H,) per-point fit scores over the points with visibility ≥ 0.5 (H,).
+def visible_score(point_scores: np.ndarray, visibility: np.ndarray, clear: float = 0.8,
+                  least: float = 0.25) -> float:
+    """Mean of the (H,) per-point fit scores over the points with visibility ≥ ``clear`` (H,).
 
-    All points count when fewer than ``least`` of them are visible (the
+    All points count when fewer than ``least`` of them are that visible (the
     visibility check judges that frame).
     """
     scores = np.asarray(point_scores, np.float64)
-    seen = np.asarray(visibility) >= 0.5
+    seen = np.asarray(visibility) >= clear
     return float(scores[seen].mean() if seen.mean() >= least else scores.mean())
 
 
@@ -85,6 +89,9 @@ class TrackingMonitor(Node):
         folds: bool = Field(True, description="lost when a triangle is folded (inverted)")
         min_visible: float = Field(0.4, ge=0, le=1, description="lost when fewer of the vertices are "
                                    "visible (visibility ≥ 0.5)")
+        face_check_visibility: float = Field(0.8, ge=0, le=1, description="the face check scores the "
+                                             "feature points at least this visible (with "
+                                             "anchor_point_scores and visibility)")
 
     mesh = Input(MESH, description="the mesh (hold it with @latest)")
     vertices = Input(VERTICES, description="tracked vertices, px")
@@ -124,7 +131,8 @@ class TrackingMonitor(Node):
         reason = ""
         if not self._lost:
             if anchor_point_scores is not None and visibility is not None:
-                anchor_score = visible_score(anchor_point_scores, np.asarray(visibility)[mesh.feature_index])
+                anchor_score = visible_score(anchor_point_scores, np.asarray(visibility)[mesh.feature_index],
+                                             p.face_check_visibility)
             reason = self._failed_check(mesh, vertices, residual, confidence, anchor, anchor_score,
                                         visibility, anchor_confidence)
             if reason:

@@ -89,6 +89,24 @@ def test_a_hand_over_part_of_the_face_is_not_taken_for_no_face():
     assert not out["valid"] and "no face" in out["reason"]
 
 
+def test_the_face_check_scores_the_points_that_clearly_match_not_a_half_marked_hand():
+    """A hand close to the skin's colour is only half marked (visibility ~0.6): its patches do not
+    decide whether there is a face under the mesh."""
+    v = MESH.vertices.astype(np.float64)
+    anchor = v[MESH.feature_index]
+    scores = np.full(len(anchor), 0.6, np.float32)
+    edge = np.arange(len(anchor)) >= len(anchor) - 14
+    scores[edge] = 3.0
+    visibility = np.ones(len(v), np.float32)
+    visibility[MESH.feature_index[edge]] = 0.6
+    out = _step(_monitor(), 0, v, anchor=anchor, anchor_point_scores=scores, visibility=visibility)
+    assert out["valid"], out["reason"]
+    loose = TrackingMonitor("monitor", TrackingMonitor.Params(face_check_visibility=0.5))
+    loose.open()
+    out = _step(loose, 0, v, anchor=anchor, anchor_point_scores=scores, visibility=visibility)
+    assert not out["valid"] and "no face" in out["reason"]
+
+
 def test_the_visible_score_falls_back_to_all_points_when_few_are_visible():
     from nodeflow_capture.tracking_monitor import visible_score
 
