@@ -76,9 +76,9 @@ class LandmarkAnchor(Node):
                              "landmark model puts them on the silhouette, not on the surface)")
         contour_confidence: float = Field(0.3, ge=0, le=1, description="confidence of the contour points "
                                           "on a frontal face (it falls as the head turns)")
-        turn_scale: float = Field(0.15, gt=0, description="head turn at which the contour points' "
+        turn_scale: float = Field(0.08, gt=0, description="head turn at which the contour points' "
                                   "confidence halves: nose-tip offset from the eye-corner midpoint along "
-                                  "the eye line, share of the eye-corner distance (about 15 degrees)")
+                                  "the eye line, share of the eye-corner distance (about 8 degrees)")
         max_gap: float = Field(0.08, gt=0, description="disagreement that restarts the chain: median point "
                                "distance, share of the points' RMS radius")
         debias: bool = Field(False, description="keep the offset between the init points and the fit on "
@@ -128,7 +128,13 @@ class LandmarkAnchor(Node):
         a frontal face a landmark model's contour is its least certain part
         (there is no feature along the jaw, only an edge): with confidence 1
         the 3D head-turn clip's visible vertices were 0.41 / 5.1 px (median /
-        p95), 0.38 / 4.0 with 0.3, and carphone 4.02 / 4.00 % NME.
+        p95), 0.38 / 4.0 with 0.3, and carphone 4.02 / 4.00 % NME. The
+        contour slides along the silhouette as soon as the head turns: with
+        ``turn_scale`` 0.08 (halved at about 8°, was 0.15) the head-turn clip's
+        visible vertices are 0.34 / 2.7 px (0.38 / 4.0), the moving light's
+        0.43 / 3.2 (0.48 / 4.7); on carphone the 29 inner points stay at
+        2.86 % NME (2.87) and the 15 jaw points move to 6.64 % (6.43) — the
+        trackers' jaw is the outline, the mesh's the skin.
         """
         nose, left, right = points[self._turn_points]
         axis = right - left
