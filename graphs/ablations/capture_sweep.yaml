@@ -54,6 +54,7 @@ variants:
   "landmark anchor on every 2nd frame": {set: [capture/anchor.every=2]}
   "landmark anchor posed on the previous fit": {set: [capture/anchor.start=previous]}
   "landmark anchor's contour at full confidence": {set: [capture/anchor.contour_confidence=1]}
+  "landmark anchor's contour kept to 15° of head turn": {set: [capture/anchor.turn_scale=0.15]}
   "no occlusion handling (least squares)": {set: [capture/lm.occlusion=0]}
   "LM occlusion width": {grid: {capture/lm.occlusion: [1.5, 3]}}
   "no fold constraint": {set: [capture/lm.fold_free=false]}
