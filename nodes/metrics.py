@@ -13,7 +13,7 @@ quarter of the eye-corner distance away: cheeks, forehead) and, with
 ``covered`` (a synthetic clip's occluder pixels), how the vertices the
 occluder covered come back after it leaves (``occlusion_recovery``: their
 median and p95 error 10 frames after, the frames their median takes to be
-within 1 px), written to
+within 1 px; those the camera sees, where the truth says which), written to
 ``metrics.json`` and reported, with the frames whose mesh has a folded (inverted)
 triangle (``folded_valid_frames``). Without ground truth only jitter and folds
 are computed.
@@ -74,6 +74,7 @@ class Metrics(Node):
         self._per_frame: list[float] = []
         self._iod: list[float] = []
         self._recovery: OcclusionRecovery | None = None
+        self._first_mesh: Mesh | None = None
 
     def _far_vertices(self, mesh: Mesh) -> np.ndarray:
         ref = mesh.vertices.astype(np.float64)
@@ -106,14 +107,17 @@ class Metrics(Node):
             return None
         true = truth.map(mesh.vertices)
         error = np.linalg.norm(v - true, axis=1).astype(np.float32)
-        if covered is not None and mesh is self._first_mesh:
-            if self._recovery is None:
-                self._recovery = OcclusionRecovery(mesh.n_vertices)
-            self._recovery.add(getattr(truth, "t", self._frames - 1), error, covered_points(covered, true))
+        seen = None
         if hasattr(truth, "visible"):
             seen = truth.visible(mesh.vertices.astype(np.float64))
             self._visible.add(error[seen])
             self._hidden.add(error[~seen])
+        if covered is not None and mesh is self._first_mesh:
+            if self._recovery is None:
+                self._recovery = OcclusionRecovery(mesh.n_vertices)
+            self._recovery.add(getattr(truth, "t", self._frames - 1),
+                               error if seen is None else np.where(seen, error, np.nan),
+                               covered_points(covered, true))
         self._all.add(error)
         self._feat.add(error[mesh.feature_index])
         self._far.add(error[self._far_mask])

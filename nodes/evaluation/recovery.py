@@ -40,7 +40,8 @@ class OcclusionRecovery:
         self.p95: list[float] = []
 
     def add(self, frame: int, error: np.ndarray, covered: np.ndarray) -> None:
-        """One tracked frame: its index, the per-vertex error (V,) px and which vertices are covered (V,)."""
+        """One tracked frame: its index, the per-vertex error (V,) px (NaN: not counted, e.g. hidden
+        behind the nose) and which vertices are covered (V,)."""
         self.ever |= covered
         e = np.asarray(error, np.float64)[self.ever]
         e = e[np.isfinite(e)]
