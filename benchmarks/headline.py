@@ -35,7 +35,7 @@ def _kind_median(sweep: dict, kinds: dict[str, str], kind: str, column: str) -> 
     values = [r["values"][column] for r in sweep["runs"] if r["variant"] == FULL
               and r["status"] in ("ok", "done") and kinds[r["clip"]] == kind
               and r["values"].get(column) is not None]
-    return float(np.median(values))
+    return float(np.median(values)) if values else float("nan")
 
 
 def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
@@ -69,7 +69,14 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
     met = visible <= 0.5 and visible95 <= 2.0
     rows.append([f"3D synthetic (head turns, a hand, light, low resolution) — targets ≤ 0.5 / ≤ 2 px "
                  f"{'met' if met else 'not met'}",
-                 f"visible vertices {visible:.2f} px median, {visible95:.1f} px p95"])
+                 f"visible vertices {visible:.2f} px median, {visible95:.2f} px p95"])
+    recovered, recovered95 = (_kind_median(sweep, kinds, "3D synthetic",
+                                           f"covered vertices {q} px 10 frames after the hand")
+                              for q in ("median", "p95"))
+    rows.append([f"3D synthetic hand: the vertices it covered, 10 frames after it left — target all within "
+                 f"1 px {'met' if recovered95 <= 1.0 else 'not met'}",
+                 f"{recovered:.2f} px median, {recovered95:.1f} px p95" if np.isfinite(recovered)
+                 else "not measured: the face was declared lost before the hand left"])
     speed = next(r for name, r in results["speed"].items() if name.startswith("single_face"))
     ms = speed["chain_ms_median"]
     face_mesh = results["mediapipe"]["runs"]["468 landmarks"]
