@@ -16,7 +16,9 @@ median and p95 error 10 frames after, the frames their median takes to be
 within 1 px; those the camera sees, where the truth says which), written to
 ``metrics.json`` and reported, with the frames whose mesh has a folded (inverted)
 triangle (``folded_valid_frames``). Without ground truth only jitter and folds
-are computed.
+are computed. The truth maps the first frame's points, so only the first mesh
+is scored against it: the frames of a mesh built later (a re-detection) count
+for folds and jitter, and as ``frames_not_scored``.
 
 YAML::
 
@@ -75,6 +77,7 @@ class Metrics(Node):
         self._iod: list[float] = []
         self._recovery: OcclusionRecovery | None = None
         self._first_mesh: Mesh | None = None
+        self._unscored = 0
 
     def _far_vertices(self, mesh: Mesh) -> np.ndarray:
         ref = mesh.vertices.astype(np.float64)
@@ -85,13 +88,12 @@ class Metrics(Node):
 
     def process(self, timestamp: int, mesh: Mesh, vertices: np.ndarray,
                 truth: Any = None, covered: np.ndarray | None = None) -> dict[str, Any] | None:
-        if self._mesh is not None and mesh.n_vertices != self._mesh.n_vertices:
-            return None
         if self._mesh is None:
             self._far_mask = self._far_vertices(mesh)
             self._first_mesh = mesh
         if mesh is not self._mesh:
             self._areas = signed_areas(mesh.vertices, mesh.triangles)
+            self._recent = []  # a new mesh (a re-detection): its trajectories start here
         self._mesh = mesh
         self._frames += 1
         v = np.asarray(vertices, np.float64)
@@ -105,6 +107,9 @@ class Metrics(Node):
         self._iod.append(float(np.linalg.norm(eyes[0] - eyes[1])))
         if truth is None:
             return None
+        if mesh is not self._first_mesh:
+            self._unscored += 1  # the truth maps frame-0 points; a later mesh's vertices are not
+            return None
         true = truth.map(mesh.vertices)
         error = np.linalg.norm(v - true, axis=1).astype(np.float32)
         seen = None
@@ -112,7 +117,7 @@ class Metrics(Node):
             seen = truth.visible(mesh.vertices.astype(np.float64))
             self._visible.add(error[seen])
             self._hidden.add(error[~seen])
-        if covered is not None and mesh is self._first_mesh:
+        if covered is not None:
             if self._recovery is None:
                 self._recovery = OcclusionRecovery(mesh.n_vertices)
             self._recovery.add(getattr(truth, "t", self._frames - 1),
@@ -148,6 +153,8 @@ class Metrics(Node):
                 "late_error_px": float(np.median(per_frame[-max(len(per_frame) // 10, 1):])),
                 "per_frame_median_px": per_frame.round(4).tolist(),
             })
+            if self._unscored:
+                out["frames_not_scored"] = self._unscored
             if self._recovery is not None and (recovery := self._recovery.summary()) is not None:
                 out["occlusion_recovery"] = recovery
             if self._visible.n or self._hidden.n:

@@ -89,3 +89,21 @@ def test_the_vertices_under_the_covered_pixels_are_followed_after_the_occluder_l
     s = node.summary()["occlusion_recovery"]
     assert s["covered_vertices"] == int(left.sum()) and s["left_frame"] == 10
     assert s["frames_to_median_1px"] == 4 and s["median_px_10_frames_after"] is None  # frame 20 not tracked
+
+
+def test_a_mesh_built_later_is_not_scored_against_the_first_frames_truth():
+    """Ground truth maps frame-0 points: the vertices of a re-detected mesh are not such points."""
+    rng = np.random.default_rng(4)
+    points = rng.uniform(10, 90, (50, 2)).astype(np.float32)
+    first = Mesh(points, np.zeros((1, 3), np.int32), np.arange(44))
+    later = Mesh(points + 5.0, np.zeros((1, 3), np.int32), np.arange(44))  # same size, built on frame 3
+    node = Metrics("m")
+    node.open()
+    for t in range(6):
+        mesh = first if t < 3 else later
+        node.process(0, mesh=mesh, vertices=mesh.vertices + 0.5, truth=_ShiftTruth(t, 0.0))
+    s = node.summary()
+    assert s["frames"] == 6 and s["frames_not_scored"] == 3
+    assert len(s["per_frame_median_px"]) == 3 and np.isclose(s["vertex_error_px"]["median"], 0.5 * np.sqrt(2),
+                                                             atol=1e-3)
+    assert s["jitter_px"] == 0.0  # each mesh's own trajectories: still, no jump at the re-detection
