@@ -196,16 +196,16 @@ def _planar_gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndar
     six parameters are fitted on those M pixels by 6x6 normal equations from
     two matrix products.
     """
+    if float(weights.sum()) <= 1e-9:
+        return np.ones(len(value)), np.zeros(len(value))
     w, v, i = (a[::SHADING_STEP] for a in (weights, value, intensity))
     wv = w * v
     sums = products.T @ np.stack([wv * v, wv, w], axis=1)  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
     normal = sums[_NORMAL_PAIR, _NORMAL_MOMENT]  # [[Σ w v² bbᵀ, Σ w v bbᵀ], [Σ w v bbᵀ, Σ w bbᵀ]]
-    rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
-    if float(weights.sum()) <= 1e-9:
-        return np.ones(len(value)), np.zeros(len(value))
     eigen = np.linalg.eigvalsh(normal)  # ascending; the condition number is their ratio
     if not eigen[0] > 1e-12 * eigen[-1]:
         return np.ones(len(value)), np.zeros(len(value))
+    rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
     coef = np.linalg.solve(normal, rhs)
     return basis @ coef[:3], basis @ coef[3:]
 
