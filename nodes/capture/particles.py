@@ -74,13 +74,11 @@ def ncc_maps(gray: np.ndarray, templates: np.ndarray, centres: np.ndarray,
     h, w = gray.shape
     inside = (corner >= 0).all(axis=1) & (corner[:, 0] + side <= w) & (corner[:, 1] + side <= h)
     maps = np.empty((len(centres), 2 * radius + 1, 2 * radius + 1), np.float32)
-    for i, tpl in enumerate(templates):
-        if inside[i]:
-            x, y = corner[i]
-            region = gray[y:y + side, x:x + side]
-        else:
-            region = cv2.getRectSubPix(gray, (side, side), (float(rounded[i, 0]), float(rounded[i, 1])))
-        maps[i] = cv2.matchTemplate(region, tpl, cv2.TM_CCOEFF_NORMED)
+    for i, (tpl, (x, y), whole, centre) in enumerate(zip(templates, corner.tolist(), inside.tolist(),
+                                                         rounded.tolist(), strict=True)):
+        region = (gray[y:y + side, x:x + side] if whole
+                  else cv2.getRectSubPix(gray, (side, side), tuple(centre)))
+        cv2.matchTemplate(region, tpl, cv2.TM_CCOEFF_NORMED, result=maps[i])
     return np.nan_to_num(maps, nan=0.0), origin
 
 
@@ -88,12 +86,13 @@ def lookup(maps: np.ndarray, origin: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """Bilinear lookup of (N, P, 2) image positions in (N, M, M) maps → (N, P)."""
     m = maps.shape[1]
     local = np.clip(xy - origin[:, None, :], 0, m - 1 - 1e-6)
-    x0 = np.floor(local[..., 0]).astype(np.intp)
-    y0 = np.floor(local[..., 1]).astype(np.intp)
+    x0 = np.floor(local[..., 0])
+    y0 = np.floor(local[..., 1])
     fx, fy = local[..., 0] - x0, local[..., 1] - y0
-    n = np.arange(len(maps))[:, None]
-    return ((1 - fx) * (1 - fy) * maps[n, y0, x0] + fx * (1 - fy) * maps[n, y0, x0 + 1]
-            + (1 - fx) * fy * maps[n, y0 + 1, x0] + fx * fy * maps[n, y0 + 1, x0 + 1])
+    first = (np.arange(len(maps)) * (m * m))[:, None] + y0.astype(np.intp) * m + x0.astype(np.intp)
+    flat = maps.ravel()
+    return ((1 - fx) * (1 - fy) * flat[first] + fx * (1 - fy) * flat[first + 1]
+            + (1 - fx) * fy * flat[first + m] + fx * fy * flat[first + m + 1])
 
 
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -145,12 +144,10 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     p = params
     h, n = state.particles.shape[:2]
     noise = rng.standard_normal((h, n, 4))
-    noise[..., :2] *= p.position_noise
-    noise[..., 2:] *= p.velocity_noise
-    parts = np.empty_like(state.particles)
-    parts[..., 2:] = state.particles[..., 2:] * p.velocity_damping
-    parts[..., :2] = state.particles[..., :2] + parts[..., 2:] + noise[..., :2]
-    parts[..., 2:] += noise[..., 2:]
+    noise *= np.array([p.position_noise, p.position_noise, p.velocity_noise, p.velocity_noise])
+    parts = state.particles * np.array([1.0, 1.0, p.velocity_damping, p.velocity_damping])
+    parts[..., :2] += parts[..., 2:]
+    parts += noise
     xy = parts[..., :2]
     z = np.asarray(measurement, np.float64)
     conf = np.ones(h) if confidence is None else np.clip(np.asarray(confidence, np.float64), 0.02, 1)
@@ -168,9 +165,10 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     ess = 1.0 / np.einsum("hp,hp->h", w, w)
     low = ess < p.resample_threshold * n
     if low.any():
-        idx = systematic_resample(w[low], rng)
-        parts[low] = np.take_along_axis(parts[low], idx[..., None], axis=1)
-        w[low] = 1.0 / n
+        rows = np.flatnonzero(low)
+        kept = (rows[:, None] * n + systematic_resample(w[rows], rng)).ravel()
+        parts[rows] = parts.reshape(h * n, 4)[kept].reshape(len(rows), n, 4)
+        w[rows] = 1.0 / n
     match = lookup(maps, origin, estimate[:, None])[:, 0]
     templates = state.templates
     if p.template_update > 0:
