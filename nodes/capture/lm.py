@@ -20,8 +20,8 @@ from nodeflow_capture.capture.photometric import (
     data_cost,
     data_terms,
     frame_stack,
-    photometric_residuals,
     residual_scale,
+    sample_residuals,
 )
 from nodeflow_capture.geometry import rms_radius
 from nodeflow_capture.types import Frame
@@ -151,13 +151,13 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     term = DATA_TERMS[params.data_term] if term is None else term
     smooth, trace = model.smoothness(params.smoothness) if smoothness is None else smoothness
 
-    def evaluate(pos: np.ndarray, derivatives: bool = True
+    def evaluate(pos: np.ndarray, derivatives: bool = True, sampled: list | None = None
                  ) -> tuple[float, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
         """Cost, gradient, Hessian bands and visibility at ``pos``; without ``derivatives`` (the last
         candidate, whose cost alone decides) the gradient and bands are None when the data term
-        gives its trace without them."""
+        gives its trace without them; ``sampled``: the frame's samples there, when known."""
         cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, shading,
-                                              params.robust, occlusion, prior, derivatives)
+                                              params.robust, occlusion, prior, derivatives, sampled)
         if grad is None:
             bands, curvature = None, blocks / model.n  # the mean of the Hessian's diagonal
         else:
@@ -192,24 +192,25 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     candidates = [np.asarray(s, np.float64) for s in starts]
     stack = frame_stack(frame, search_box(candidates + [x_prev], frame.shape))
     robust_data = params.occlusion > 0 and term.occlusion
-    residuals = None
+    sampled = None
     if len(candidates) > 1 or robust_data:
-        each = [photometric_residuals(refs, stack, c, shading, prior) for c in candidates]
-        best = int(np.argmin([data_cost(refs, r, term) for r in each])) if len(candidates) > 1 else 0
-        x, residuals = candidates[best], each[best]
+        each = [sample_residuals(refs, stack, c, shading, prior) for c in candidates]
+        best = int(np.argmin([data_cost(refs, [s.residual for s in e], term) for e in each])
+                   ) if len(candidates) > 1 else 0
+        x, sampled = candidates[best], each[best]
     else:
         x = candidates[0]
     if params.fold_free and folded(x, triangles, areas, ratio).any() \
             and not folded(x_prev, triangles, areas, ratio).any():
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
-        residuals = None
+        sampled = None
     x = x.copy()
     occlusion = None
     if robust_data:
-        if residuals is None:
-            residuals = photometric_residuals(refs, stack, x, shading, prior)
-        occlusion = (params.occlusion, residual_scale(residuals))
-    cost, grad, bands, seen = evaluate(x)
+        if sampled is None:
+            sampled = sample_residuals(refs, stack, x, shading, prior)
+        occlusion = (params.occlusion, residual_scale([s.residual for s in sampled]))
+    cost, grad, bands, seen = evaluate(x, sampled=sampled)
     mu = 1e-3
     for iteration in range(params.iterations):
         diag = bands[u]

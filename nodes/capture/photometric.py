@@ -37,21 +37,14 @@ class FrameStack:
         Intensity (gray levels) and its Scharr derivatives (gray levels/px).
     origin : ndarray, (2,) float64
         Image position (x, y) of ``data[0, 0]``, px.
-    gray : ndarray, (h, w, 1) float32
-        The intensity alone (for costs without derivatives).
     """
 
     data: np.ndarray
     origin: np.ndarray
-    gray: np.ndarray
 
     def sample(self, xy: np.ndarray) -> np.ndarray:
         """(N, 3) bilinear samples at (N, 2) image positions (clamped to the region)."""
         return sample_bilinear(self.data, xy - self.origin)
-
-    def sample_intensity(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 1) bilinear samples of the intensity alone at (N, 2) image positions."""
-        return sample_bilinear(self.gray, xy - self.origin)
 
 
 def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> FrameStack:
@@ -64,13 +57,13 @@ def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> F
     h, w = frame.shape
     if box is None:
         gx, gy = frame.gradients
-        return FrameStack(cv2.merge([frame.gray, gx, gy]), np.zeros(2), frame.gray[:, :, None])
+        return FrameStack(cv2.merge([frame.gray, gx, gy]), np.zeros(2))
     x0, y0 = max(box[0] - 1, 0), max(box[1] - 1, 0)
     x1, y1 = min(box[2] + 2, w), min(box[3] + 2, h)
     gray = np.ascontiguousarray(frame.gray[y0:y1, x0:x1])
     gx = cv2.Scharr(gray, cv2.CV_32F, 1, 0, scale=1.0 / 32.0)
     gy = cv2.Scharr(gray, cv2.CV_32F, 0, 1, scale=1.0 / 32.0)
-    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64), gray[:, :, None])
+    return FrameStack(cv2.merge([gray, gx, gy]), np.array([x0, y0], np.float64))
 
 
 @dataclass
@@ -317,27 +310,50 @@ DATA_TERMS: dict[str, DataTerm] = {
 and a value of ``LMParams.data_term``."""
 
 
-def photometric_residuals(refs: list[Reference], stack: FrameStack, x: np.ndarray, shading: str,
-                          prior: np.ndarray | None = None) -> list[np.ndarray]:
-    """Per reference, the per-pixel residual (N,) after the gain and bias at (V, 2) positions."""
-    return [_photometric_residual(ref, stack.sample_intensity(ref.table.warp(x)).astype(np.float64),
-                                  shading, prior)[0] for ref in refs]
+@dataclass(frozen=True)
+class Sampled:
+    """One reference's frame samples at given vertex positions, and its residual after the gain and bias.
+
+    Attributes
+    ----------
+    samples : ndarray, (N, 3) float64
+        [I, ∂I/∂x, ∂I/∂y] at the warped reference pixels.
+    residual : ndarray, (N,) float64
+        I_r − (gain·I + bias).
+    gain : ndarray, (N,) float64, or float
+        The gain per pixel (planar shading) or 1.0.
+    """
+
+    samples: np.ndarray
+    residual: np.ndarray
+    gain: np.ndarray | float
+
+
+def sample_residuals(refs: list[Reference], stack: FrameStack, x: np.ndarray, shading: str,
+                     prior: np.ndarray | None = None) -> list[Sampled]:
+    """Per reference, the samples and residuals at (V, 2) positions (what :func:`data_terms` starts
+    from: a start's evaluation is reused there)."""
+    out = []
+    for ref in refs:
+        s = stack.sample(ref.table.warp(x)).astype(np.float64)
+        out.append(Sampled(s, *_photometric_residual(ref, s, shading, prior)))
+    return out
 
 
 def data_cost(refs: list[Reference], residuals: list[np.ndarray], term: DataTerm) -> float:
-    """E_data alone from :func:`photometric_residuals` (no derivatives): to pick a start cheaply."""
+    """E_data alone from the residuals of :func:`sample_residuals` (no derivatives): to pick a start."""
     return float(sum(term.cost(ref, r) for ref, r in zip(refs, residuals, strict=True)))
 
 
 def residual_scale(residuals: list[np.ndarray]) -> float:
-    """Robust standard deviation (:func:`robust_scale`) of :func:`photometric_residuals`."""
+    """Robust standard deviation (:func:`robust_scale`) of the residuals of :func:`sample_residuals`."""
     return robust_scale(np.concatenate(residuals))
 
 
 def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np.ndarray,
                term: DataTerm, shading: str, robust: float = 0.0,
                occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None,
-               derivatives: bool = True
+               derivatives: bool = True, sampled: list[Sampled] | None = None
                ) -> tuple[float, np.ndarray | None, np.ndarray | float, np.ndarray | None]:
     """Cost, gradient (n,), per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions.
 
@@ -352,15 +368,15 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
     weighs the gain and bias fit (:func:`_photometric_residual`).
     ``derivatives=False`` (a term with a ``trace``) skips the gradient
     (None) and the blocks, and gives the Hessian's trace (float) in their place.
+    ``sampled`` (:func:`sample_residuals` at ``x``, with the same ``shading``
+    and ``prior``) saves sampling the frame and fitting the gain and bias again.
     """
     f = len(model.mesh.triangles)
     derivatives = derivatives or term.trace is None
     cost, grad, blocks, trace = 0.0, np.zeros(model.n), np.zeros((f, 6, 6)), 0.0
     visibility = None
-    for ref in refs:
-        s = stack.sample(ref.table.warp(x)).astype(np.float64)
-        r, gain = _photometric_residual(ref, s, shading, prior)
-        g = s[:, 1:] * np.reshape(gain, (-1, 1))
+    for ref, done in zip(refs, sampled or sample_residuals(refs, stack, x, shading, prior), strict=True):
+        r, g = done.residual, done.samples[:, 1:] * np.reshape(done.gain, (-1, 1))
         robust_cost = None
         if occlusion is not None and term.occlusion:
             c, sigma = occlusion

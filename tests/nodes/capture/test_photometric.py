@@ -10,7 +10,7 @@ from nodeflow_capture.capture.photometric import (
     data_terms,
     frame_stack,
     make_reference,
-    photometric_residuals,
+    sample_residuals,
 )
 from nodeflow_capture.face_images import load_face
 from nodeflow_capture.types import Frame
@@ -37,6 +37,21 @@ def test_the_cost_only_evaluation_gives_the_same_cost_and_the_hessian_trace():
     assert np.allclose(seen2, seen)
     diagonal = np.trace(blocks, axis1=1, axis2=2).sum()
     assert np.isclose(trace, diagonal, rtol=1e-9)
+
+
+def test_a_start_s_samples_reused_give_the_same_terms_and_those_elsewhere_do_not():
+    model, ref, stack, x = _setting()
+    term = DATA_TERMS["per_pixel"]
+    prior = np.linspace(0.2, 1.0, len(MESH.triangles))
+    fresh = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0), prior=prior)
+    here = sample_residuals([ref], stack, x, "planar", prior)
+    reused = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0), prior=prior,
+                        sampled=here)
+    assert reused[0] == fresh[0]
+    assert all(np.array_equal(a, b) for a, b in zip(reused[1:], fresh[1:], strict=True))
+    elsewhere = sample_residuals([ref], stack, x + 1.0, "planar", prior)
+    assert data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0), prior=prior,
+                      sampled=elsewhere)[0] != fresh[0]
 
 
 def test_a_term_without_a_trace_always_gives_its_derivatives():
@@ -68,7 +83,7 @@ def test_a_light_across_the_face_is_matched_by_the_planar_shading():
     stack = frame_stack(Frame(1, 1 / 30, lit))
     term = DATA_TERMS["per_pixel"]
     def cost(stack, shading):
-        return data_cost([ref], photometric_residuals([ref], stack, x, shading), term)
+        return data_cost([ref], [s.residual for s in sample_residuals([ref], stack, x, shading)], term)
 
     plain = cost(frame_stack(Frame(1, 1 / 30, image)), "global")
     planar, single = cost(stack, "planar"), cost(stack, "global")
