@@ -14,7 +14,8 @@ points; the real clips within 0.1 % NME). The mesh
 tracker takes it as a soft constraint on the feature vertices; the tracking
 monitor compares it with the tracked mesh. Every ``check_every``-th frame a
 face detection near it (a cascade on that region only) checks the chain,
-which restarts from the detection's fit when the two disagree.
+which restarts from the detection's fit when the two disagree and the
+detection's fit matches the landmarks' patches better.
 
 ``variant: none`` emits nothing: the paper's pure tracking (for ablations).
 On a frame with ``init`` points (a detection, or a file's points) the anchor
@@ -70,8 +71,8 @@ class LandmarkAnchor(Node):
                                                       "(independent of the tracker, but a turned face's "
                                                       "fit errors carry over)")
         check_every: int = Field(15, ge=0, description="every n-th frame, detect the face near the anchor "
-                                 "and restart the chain from the detection's fit when they disagree "
-                                 "(0: never)")
+                                 "and restart the chain from the detection's fit when they disagree and "
+                                 "it matches better (0: never)")
         contour: str = Field("jaw", description="markup group of the contour points (on a turned face a "
                              "landmark model puts them on the silhouette, not on the surface)")
         contour_confidence: float = Field(0.3, ge=0, le=1, description="confidence of the contour points "
@@ -157,15 +158,24 @@ class LandmarkAnchor(Node):
         coef, *_ = np.linalg.lstsq(design, fit, rcond=None)
         return fit + self._offset @ coef[:2]
 
-    def _detection_fit(self, frame: Frame, anchor: np.ndarray):
-        """(fit, anchor) of a face detected near ``anchor`` when it disagrees with it, else None."""
+    def _detection_fit(self, frame: Frame, anchor: np.ndarray, score: float):
+        """(fit, anchor) of a face detected near ``anchor`` when it disagrees with it and its fit
+        matches the landmarks' patches better than the tracked fit's ``score``, else None.
+
+        The check is there for a chain that has left the face, where the
+        tracked fit's patches do not look like landmarks; a hand or a profile
+        near the face can fool the cascade too, and the fit from such a box is
+        both far off and worse (the 3D hand clip: 1.25 against 1.13 for the
+        tracked fit, 1.6 RMS radii away, at the frame the hand reaches the
+        chin; restarted there, the chain was lost).
+        """
         found = self._detector.frontal_near(frame.gray_u8, anchor)
         if not found:
             return None
         fit = fit_asm(self._model, frame.gray_u8, start_shape(self._model, found[0]))
         points = self._debiased(self._selection @ fit.points)
         gap = median_distance(points, anchor)
-        return (fit, points) if gap > self.params.max_gap * rms_radius(anchor) else None
+        return (fit, points) if gap > self.params.max_gap * rms_radius(anchor) and fit.score < score else None
 
     def process(self, timestamp: int, frame: Frame, points: np.ndarray | None = None,
                 init: np.ndarray | None = None) -> dict[str, Any] | None:
@@ -191,7 +201,7 @@ class LandmarkAnchor(Node):
         fit = fit_tracked(self._model, frame.gray_u8, pose_on, self._selection)
         anchor = self._debiased(self._selection @ fit.points)
         if self._detector is not None and self._count % self.params.check_every == 0:
-            checked = self._detection_fit(frame, anchor)
+            checked = self._detection_fit(frame, anchor, fit.score)
             if checked is not None:
                 fit, anchor = checked
         self._previous = anchor

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from nodeflow_capture.asm.model_file import ASMModel
@@ -80,3 +82,19 @@ def test_a_detection_near_the_face_restarts_a_chain_that_went_wrong(clip):
     back = checked.process(1, frame=clip[1]["frame"], points=off)["anchor"]
     assert np.linalg.norm(lost - truth, axis=1).mean() / iod > 0.15
     assert np.linalg.norm(back - truth, axis=1).mean() / iod < 0.08
+
+
+def test_a_detection_whose_fit_matches_worse_does_not_restart_a_chain_on_the_face(clip):
+    markup = load_markup("capture44")
+    truth = markup.select(clip[1]["landmarks"]).astype(np.float32)
+    iod = np.linalg.norm(clip[1]["landmarks"][36] - clip[1]["landmarks"][45])
+    node = _anchor(check_every=1)
+    node.process(0, frame=clip[0]["frame"], init=markup.select(clip[0]["landmarks"]))
+    found = node._detector.frontal_near(clip[1]["frame"].gray_u8, truth)
+    assert found, "the face itself is detected"
+    box = found[0].box
+    beside = dataclasses.replace(found[0], box=(box[0] + 0.9 * box[2], box[1] - 0.5 * box[3], *box[2:]))
+    node._detector.frontal_near = lambda gray, points: [beside]  # a false face beside the real one
+    out = node.process(1, frame=clip[1]["frame"], points=truth)
+    assert np.linalg.norm(out["anchor"] - truth, axis=1).mean() / iod < 0.08
+    assert out["score"] < 1.2
