@@ -35,7 +35,14 @@ cheeks on real video). ``harmonic`` (default) penalises the cotangent
 Laplacian of the deformation from the mesh's reference at interior vertices
 — zero on any affine motion, so head rotation costs nothing — and keeps the
 boundary vertices smooth from frame to frame; measured best on synthetic
-ground truth and visibly regular on real clips. ``lam`` is relative: the
+ground truth and visibly regular on real clips. On the boundary, where the
+cotangent Laplacian has no such linear precision, each vertex's deformation
+from the affine combination of its neighbours that reproduces it is
+penalised too (``boundary_shape``): frame-to-frame smoothness alone never
+undoes a distortion, and a jaw dragged by a hand or a head turn came back
+slowly if at all (3D hand clip: the covered vertices' p95 10 frames after
+the hand left 3.8 px with it, 4.1 without; head turn visible vertices
+0.30 / 2.48 px against 0.34 / 2.73). ``lam`` is relative: the
 smoothness Hessian is scaled so that ``lam = 1`` weighs it like the data
 term's mean curvature.
 
@@ -122,7 +129,7 @@ class LMMeshTracker(Node):
         p = self.params
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
                 or len(prev_vertices) != mesh.n_vertices:
-            self._model = MeshModel(mesh)
+            self._model = MeshModel(mesh, p.boundary_shape)
             self._smoothness = self._model.smoothness(p.smoothness)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step,
                                          p.min_gradient, p.max_pixels)

@@ -65,6 +65,7 @@ variants:
   "LM smoothness: umbrella on frame motion, λ = 10": {set: [capture/lm.smoothness=vector, capture/lm.lam=10]}
   "LM smoothness: eq. 4 as written, λ = 10": {set: [capture/lm.smoothness=eq4, capture/lm.lam=10]}
   "LM": {grid: {capture/lm.lam: [0, 0.1, 1, 10, 30]}}
+  "LM boundary shape (0: the boundary only smooth from frame to frame)": {grid: {capture/lm.boundary_shape: [0, 2]}}
   "LM reference: previous frame (the paper)": {set: [capture/lm.reference=previous]}
   "LM reference: previous + first": {set: [capture/lm.reference=both]}
   "LM start": {grid: {capture/lm.initial_guess: [zero, previous_velocity]}}

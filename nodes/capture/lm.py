@@ -47,6 +47,9 @@ class LMParams(BaseModel):
         "harmonic", description="eq. 4 as written or umbrella (both on the frame-to-frame motion), or "
         "the cotangent Laplacian of the deformation from the mesh's reference")
     lam: float = Field(3.0, ge=0, description="smoothness weight, relative to the data curvature")
+    boundary_shape: float = Field(1.0, ge=0, description="harmonic: weight of the boundary vertices' "
+                                  "deformation from their neighbours' affine motion (0: the boundary "
+                                  "is only kept smooth from frame to frame)")
     iterations: int = Field(2, ge=1, le=100, description="most LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")

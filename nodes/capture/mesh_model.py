@@ -2,7 +2,8 @@
 
 Built once per mesh; the smoothness forms are ``eq4`` (the paper, norms
 smoothed by ``eps``), ``vector`` (umbrella) and ``harmonic`` (the cotangent
-Laplacian of the deformation from the reference, zero on affine motion).
+Laplacian of the deformation from the reference and its affine-precision
+counterpart on the boundary, both zero on affine motion).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 class MeshModel:
     """What the tracker precomputes per mesh: dof indices, smoothness operator."""
 
-    def __init__(self, mesh: Mesh):
+    def __init__(self, mesh: Mesh, boundary_shape: float = 1.0):
         self.mesh = mesh
         v = mesh.vertices.astype(np.float64)
         t = mesh.triangles.astype(np.int64)
@@ -52,7 +53,7 @@ class MeshModel:
 
         self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
         self.umbrella_bands = self.to_bands(self.umbrella_h)
-        self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t)
+        self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t, boundary_shape)
         self.interior_h = (self.harmonic.T @ self.harmonic).tocsr()
         self.boundary_h = (self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
         self.harmonic_h = (self.interior_h + self.boundary_h).tocsr()
@@ -60,23 +61,26 @@ class MeshModel:
         self.harmonic_trace = float(self.harmonic_h.diagonal().mean())
         self.reference_areas = signed_areas(v, t)
 
-    def _harmonic_operators(self, v: np.ndarray, t: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-        """Interior rows of the cotangent Laplacian (unit diagonal) and boundary rows of the umbrella.
+    def _harmonic_operators(self, v: np.ndarray, t: np.ndarray,
+                            boundary_shape: float) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """Rows on the deformation from the reference, and boundary rows of the umbrella on the motion.
 
-        The first, applied to the deformation from the reference, is zero on
-        any affine motion (linear precision: head rotation and scale cost
-        nothing) and penalises the non-harmonic distortion — swirls — that
-        frame-to-frame smoothness lets accumulate; the second keeps the
-        boundary vertices, where the Laplacian has no such property, smooth
-        from frame to frame. Both ⊗ I₂.
+        The first are the interior rows of the cotangent Laplacian (unit
+        diagonal) and, scaled by ``boundary_shape``, one row per boundary
+        vertex of :func:`boundary_affine_rows`: applied to the deformation,
+        both are zero on any affine motion (linear precision: head rotation
+        and scale cost nothing) and penalise the non-affine distortion —
+        swirls, a dragged jaw — that frame-to-frame smoothness lets accumulate
+        and never undoes. The second keeps the boundary vertices smooth from
+        frame to frame. Both ⊗ I₂.
         """
         lap, _ = laplace_beltrami(v, t)
-        edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
-        uniq, counts = np.unique(edges, axis=0, return_counts=True)
-        boundary = np.unique(uniq[counts == 1])
+        boundary = boundary_vertices(t)
         interior = np.setdiff1d(np.arange(len(v)), boundary)
         rows = lap[interior]
         rows = sp.diags(1.0 / np.abs(rows[np.arange(len(interior)), interior].A1)) @ rows
+        if boundary_shape > 0:
+            rows = sp.vstack([rows, boundary_shape * boundary_affine_rows(v, self.mesh.edges, boundary)])
         pick = sp.identity(len(v), format="csr")[boundary]
         umbrella = pick @ (sp.identity(len(v), format="csr")
                            - sp.csr_matrix((self.edge_w, (self.edge_i, self.edge_j)), shape=(len(v), len(v))))
@@ -122,7 +126,8 @@ class MeshModel:
 
     def smooth_harmonic(self, x: np.ndarray, x_prev: np.ndarray,
                         eps: float) -> tuple[float, np.ndarray, np.ndarray]:
-        """E_smooth ``harmonic``: the interior deformation from the reference, the boundary's motion.
+        """E_smooth ``harmonic``: the deformation from the reference (interior and boundary rows), the
+        boundary's motion.
 
         Returns cost, gradient (n,) and Gauss–Newton Hessian (band storage) at
         (V, 2) positions; ``eps`` is unused (the signature of every form).
@@ -160,6 +165,49 @@ class MeshModel:
         diagonal (what ``lam`` is relative to)."""
         method, trace = SMOOTHNESS[form]
         return getattr(self, method), getattr(self, trace)
+
+
+def boundary_vertices(triangles: np.ndarray) -> np.ndarray:
+    """(B,) sorted indices of the vertices on a mesh's boundary (on an edge of one triangle only)."""
+    t = np.asarray(triangles, np.int64)
+    edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    uniq, counts = np.unique(edges, axis=0, return_counts=True)
+    return np.unique(uniq[counts == 1])
+
+
+def boundary_affine_rows(vertices: np.ndarray, edges: np.ndarray, boundary: np.ndarray) -> sp.csr_matrix:
+    """(R, V) rows ``x_i − Σ_j w_ij x_j`` for boundary vertices ``i``, zero on any affine map of the mesh.
+
+    ``w_i`` are the smallest weights over the neighbours ``j`` of ``i`` that
+    reproduce its reference position and a constant (``Σ_j w_ij = 1``,
+    ``Σ_j w_ij p_j = p_i``: the cotangent Laplacian's linear precision, which
+    it lacks on the boundary). A vertex whose neighbours cannot reproduce it
+    (fewer than three, or all on a line) gets no row.
+
+    Parameters
+    ----------
+    vertices : ndarray, (V, 2)
+        Reference positions, px.
+    edges : ndarray, (E, 2) int
+        Unique undirected edges.
+    boundary : ndarray, (B,) int
+        The boundary vertices.
+    """
+    v = np.asarray(vertices, np.float64)
+    both = np.concatenate([edges, edges[:, ::-1]])
+    rows, cols, vals, count = [], [], [], 0
+    for i in boundary:
+        near = both[both[:, 0] == i, 1]
+        design = np.vstack([np.ones(len(near)), v[near].T])  # (3, k)
+        target = np.r_[1.0, v[i]]
+        w, *_ = np.linalg.lstsq(design, target, rcond=None)  # the smallest weights when k ≥ 3
+        if len(near) < 3 or np.abs(design @ w - target).max() > 1e-6 * (1.0 + np.abs(v[i]).max()):
+            continue
+        rows.extend([count] * (len(near) + 1))
+        cols.extend([int(i), *near.tolist()])
+        vals.extend([1.0, *(-w).tolist()])
+        count += 1
+    return sp.csr_matrix((vals, (rows, cols)), shape=(count, len(v)))
 
 
 SMOOTHNESS: dict[str, tuple[str, str]] = {
