@@ -132,7 +132,7 @@ class LandmarkAnchor(Node):
         p95), 0.38 / 4.0 with 0.3, and carphone 4.02 / 4.00 % NME. The
         contour slides along the silhouette as soon as the head turns: with
         ``turn_scale`` 0.08 (halved at about 8°, was 0.15) the head-turn clip's
-        visible vertices are 0.34 / 2.7 px (0.38 / 4.0), the moving light's
+        visible vertices were 0.34 / 2.7 px when it changed (0.38 / 4.0), the moving light's
         0.43 / 3.2 (0.48 / 4.7); on carphone the 29 inner points stay at
         2.86 % NME (2.87) and the 15 jaw points move to 6.64 % (6.43) — the
         trackers' jaw is the outline, the mesh's the skin.

@@ -17,8 +17,8 @@ Data term (``data_term``):
 ``photometric: true`` fits a gain and bias between the reference and the
 frame at every iteration (two cameras, exposure drift): with ``shading:
 planar`` (the default) each is a plane over the face, so a light moving over
-it is matched too (3D clip with a moving light: visible vertices 1.19 / 9.4
-px median / p95 with one gain and bias, 0.43 / 3.2 with planes). The reference
+it is matched too (3D clip with a moving light: visible vertices 0.97 / 6.3
+px median / p95 with one gain and bias, 0.39 / 2.96 with planes). The reference
 (``reference``) is the previous frame (the paper), the frame on which the
 mesh was built (no drift), or both. The Jacobian of a pixel's value with
 respect to vertex ``k`` is ``∇I_t(f(p)) β_k(p)``; normal equations are

@@ -120,7 +120,7 @@ def test_real_clips_stay_on_the_face_against_the_reference_trackers(shared_data,
         assert _folded_valid_frames(out) == 0
 
 
-def test_a_shifted_start_is_pulled_back_onto_the_face(shared_data, tmp_path):
+def test_a_shifted_start_is_back_on_the_face_within_a_few_frames(shared_data, tmp_path):
     from nodeflow_capture.evaluate_commands import score_run
     from nodeflow_capture.evaluation.reference import load_reference
 
