@@ -53,6 +53,7 @@ variants:
   "no landmark anchor (pure tracking)": {set: [capture/anchor.variant=none]}
   "landmark anchor on every 2nd frame": {set: [capture/anchor.every=2]}
   "landmark anchor posed on the previous fit": {set: [capture/anchor.start=previous]}
+  "landmark anchor at full weight however crisp the image": {set: [capture/lm.anchor_full_at=0]}
   "landmark anchor's contour at full confidence": {set: [capture/anchor.contour_confidence=1]}
   "landmark anchor's contour kept to 15° of head turn": {set: [capture/anchor.turn_scale=0.15]}
   "no occlusion handling (least squares)": {set: [capture/lm.occlusion=0]}

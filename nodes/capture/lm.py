@@ -66,6 +66,12 @@ class LMParams(BaseModel):
                                 "at least this, gray levels/px (flat pixels add cost, little information)")
     anchor_weight: float = Field(10.0, ge=0, description="weight of the landmark anchor on the feature "
                                  "vertices, relative to the data curvature (0: none)")
+    anchor_sigma: float = Field(0.05, gt=0, description="the landmark fit's per-point error, share of "
+                                "the anchor points' RMS radius")
+    anchor_full_at: float = Field(0.45, ge=0, description="the anchor has its full weight once the "
+                                  "tracking's own per-frame error (RMS residual over data curvature) "
+                                  "reaches this share of the landmark fit's; below, its weight falls in "
+                                  "proportion (0: always full)")
     anchor_slack: float = Field(0.06, ge=0, description="free radius around each anchor point, share of "
                                 "the anchor points' RMS radius")
     anchor_width: float = Field(0.15, gt=0, description="Cauchy width of the anchor term beyond the "
@@ -107,6 +113,31 @@ def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: floa
     grad[2 * h], grad[2 * h + 1] = w * d[:, 0], w * d[:, 1]
     diag[2 * h] = diag[2 * h + 1] = w
     return float(width**2 * (k * np.log(q)).sum()), grad, diag
+
+
+def anchor_share(noise: float, curvature: float, radius: float, params: LMParams) -> float:
+    """Share of the anchor's weight (0..1] on a frame, from how certain the tracking is there.
+
+    ``noise`` (gray levels) is the RMS photometric residual at the start of
+    the frame's search — image noise, appearance unlike the reference, an
+    occluder all count — and ``curvature`` (gray levels² / px²) the mean of
+    the data term's Hessian diagonal, so ``noise / √curvature`` (px) is the
+    per-vertex error the image leaves the tracking; the landmark fit's is
+    ``anchor_sigma · radius`` (``radius``: the anchor points' RMS radius,
+    px). The share is their ratio over ``anchor_full_at``, capped at 1: the
+    fit weighs fully where the image says little (a 176x144 clip, blur,
+    compression, a hand over the face) and little where the match is crisp
+    — where its own errors (a turned face's fit keeps a frontal proportion)
+    would only pull a well-tracked mesh away. The ratio measured (median
+    over the frames): 0.015 on the 2D synthetic clips, 0.07–0.08 on the
+    640x480 3D renders (0.13 with the hand, up to 0.5 while it covers the
+    face), 0.33 on ``single_face``, 0.55 on the 176x144 render and 1.1 on
+    ``carphone``.
+    """
+    if params.anchor_full_at <= 0:
+        return 1.0
+    tracking = noise / np.sqrt(max(curvature, 1e-12))
+    return float(min(1.0, tracking / (params.anchor_full_at * params.anchor_sigma * max(radius, 1e-9))))
 
 
 def search_box(positions: list[np.ndarray], shape: tuple[int, int]) -> tuple[int, int, int, int]:
@@ -175,7 +206,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
                 bands += scale * sh  # bands are this evaluation's own array
         nonlocal anchor_scale
         if anchor_scale < 0:
-            anchor_scale = params.anchor_weight * max(curvature, 1e-12)
+            share = anchor_share(noise, curvature, radius, params) if noise is not None else 1.0
+            anchor_scale = params.anchor_weight * max(curvature, 1e-12) * share
         if anchor_scale:
             ac, ag, adiag = anchor_term(model, pos, anchor, slack, width, anchor_weights)
             cost = cost + anchor_scale * ac
@@ -185,7 +217,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         return cost, grad, bands, seen
 
     shading = params.shading if params.photometric else "none"
-    anchor_scale, width, slack = 0.0, 1.0, 0.0
+    anchor_scale, width, slack, radius, noise = 0.0, 1.0, 0.0, 1.0, None
     if anchor is not None and params.anchor_weight > 0:
         anchor = np.asarray(anchor, np.float64)
         radius = rms_radius(anchor)
@@ -213,6 +245,10 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if sampled is None:
             sampled = sample_residuals(refs, stack, x, shading, prior)
         occlusion = (params.occlusion, residual_scale([s.residual for s in sampled]))
+    if anchor_scale < 0 and term.per_pixel and params.anchor_full_at > 0:
+        if sampled is None:
+            sampled = sample_residuals(refs, stack, x, shading, prior)
+        noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
     cost, grad, bands, seen = evaluate(x, sampled=sampled)
     mu = 1e-3
     for iteration in range(params.iterations):

@@ -1,10 +1,18 @@
-"""The landmark anchor term of the mesh tracker: free within its slack, Cauchy beyond, exact gradient."""
+"""The landmark anchor term of the mesh tracker: free within its slack, Cauchy beyond, exact gradient;
+its weight falls where the image tracks better than the landmark fit."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from nodeflow_capture.capture.lm import anchor_term
+import pytest
+from nodeflow_capture.capture.lm import LMParams, anchor_share, anchor_term
 from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.meshing import build_mesh
+from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
+from nodeflow_capture.markup import load_markup
+from nodeflow_capture.synthetic_face import SyntheticFace
+from nodeflow_capture.types import Frame
 
 from tests.nodes.capture.test_folds import MESH
 
@@ -35,3 +43,52 @@ def test_gradient_matches_finite_differences():
         numeric = (anchor_term(model, xp.reshape(-1, 2), anchor, 2.0, 5.0)[0]
                    - anchor_term(model, xm.reshape(-1, 2), anchor, 2.0, 5.0)[0]) / (2 * h)
         assert abs(numeric - 2 * grad[k]) < 1e-5 * max(1.0, abs(numeric))
+
+
+def test_anchor_share_follows_the_tracking_error_against_the_fits():
+    params = LMParams()  # anchor_sigma 0.05, anchor_full_at 0.45
+    # 176x144-like: noise 10 over curvature 100 is 1 px against 0.45 * 0.05 * 20 = 0.45 px: full weight
+    assert anchor_share(10.0, 100.0, 20.0, params) == 1.0
+    # a crisp 640x480 render: 3 / sqrt(200) = 0.21 px against 1.5 px
+    assert anchor_share(3.0, 200.0, 67.0, params) == pytest.approx(3 / np.sqrt(200) / (0.45 * 0.05 * 67))
+    assert anchor_share(2.0, 200.0, 67.0, LMParams(anchor_full_at=0)) == 1.0
+
+
+@pytest.fixture(scope="module")
+def face():
+    """A synthetic face's first frame and its mesh."""
+    src = SyntheticFace("s", SyntheticFace.Params(frames=1, noise=0.5, brightness=0))
+    src.open()
+    _, out = next(iter(src.packets()))
+    markup = load_markup("capture44")
+    return out["frame"], build_mesh(markup.select(out["landmarks"]), markup, 250)
+
+
+def _biased_anchor_pull(face, params: LMParams, blur: float = 0.0, noise: float = 0.0) -> float:
+    """Mean x offset (px) of the tracked feature vertices from the truth, every anchor point 8 px to +x."""
+    frame, mesh = face
+    a = np.float32([[1.0, 0.0, 1.5], [0.0, 1.0, -1.0]])
+    img = cv2.warpAffine(frame.bgr, a, frame.bgr.shape[1::-1], flags=cv2.INTER_CUBIC,
+                         borderMode=cv2.BORDER_REFLECT).astype(np.float64)
+    if blur:
+        img = cv2.GaussianBlur(img, (0, 0), blur)
+    img += np.random.default_rng(1).normal(0, noise, img.shape)
+    frame1 = Frame(1, 1 / 30, np.clip(img, 0, 255).astype(np.uint8))
+    truth = mesh.vertices @ a[:, :2].T + a[:, 2]
+    lm = LMMeshTracker("lm", params)
+    lm.open()
+    v0 = lm.process(0, frame=frame, mesh=mesh)["vertices"]
+    out = lm.process(1, frame=frame1, mesh=mesh, guess=truth, prev_frame=frame, prev_vertices=v0,
+                     anchor=truth[mesh.feature_index] + [8.0, 0.0])
+    return float((out["vertices"] - truth)[mesh.feature_index, 0].mean())
+
+
+def test_a_biased_anchor_pulls_less_where_the_image_tracks_well(face):
+    full, share = LMParams(anchor_full_at=0, iterations=5), LMParams(iterations=5)
+    crisp = _biased_anchor_pull(face, share) / _biased_anchor_pull(face, full)
+    # blurred (sigma 6 px) and noisy (5 gray levels) against the crisp reference: the image says less
+    poor = _biased_anchor_pull(face, share, 6.0, 5.0) / _biased_anchor_pull(face, full, 6.0, 5.0)
+    assert crisp < 0.6  # measured 0.50 (share 0.19)
+    assert poor > crisp + 0.2  # 0.81 (share 0.56)
+    always = LMParams(anchor_full_at=1e-6, iterations=5)  # the share is 1 on any image
+    assert _biased_anchor_pull(face, always) == _biased_anchor_pull(face, full)
