@@ -30,11 +30,16 @@ def load_results() -> dict:
             "memory": json.loads((RESULTS / "batch_memory.json").read_text())}
 
 
+def _kind_values(sweep: dict, kinds: dict[str, str], kind: str, column: str) -> dict[str, float]:
+    """The defaults' ``column`` on each of the sweep's clips of ``kind`` (``kinds``: clip -> kind)."""
+    return {r["clip"]: r["values"][column] for r in sweep["runs"] if r["variant"] == FULL
+            and r["status"] in ("ok", "done") and kinds[r["clip"]] == kind
+            and r["values"].get(column) is not None}
+
+
 def _kind_median(sweep: dict, kinds: dict[str, str], kind: str, column: str) -> float:
     """The defaults' median of ``column`` over the sweep's clips of ``kind`` (``kinds``: clip -> kind)."""
-    values = [r["values"][column] for r in sweep["runs"] if r["variant"] == FULL
-              and r["status"] in ("ok", "done") and kinds[r["clip"]] == kind
-              and r["values"].get(column) is not None]
+    values = list(_kind_values(sweep, kinds, kind, column).values())
     return float(np.median(values)) if values else float("nan")
 
 
@@ -66,10 +71,14 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
                  f"p95 {_kind_median(sweep, kinds, '2D synthetic', 'vertex p95 px'):.2f} px"])
     visible = _kind_median(sweep, kinds, "3D synthetic", "visible vertex median px")
     visible95 = _kind_median(sweep, kinds, "3D synthetic", "visible vertex p95 px")
-    met = visible <= 0.5 and visible95 <= 2.0
-    rows.append([f"3D synthetic (head turns, a hand, light, low resolution) — targets ≤ 0.5 / ≤ 2 px "
-                 f"{'met' if met else 'not met'}",
-                 f"visible vertices {visible:.2f} px median, {visible95:.2f} px p95"])
+    medians = _kind_values(sweep, kinds, "3D synthetic", "visible vertex median px")
+    p95s = _kind_values(sweep, kinds, "3D synthetic", "visible vertex p95 px")
+    missed = sorted(clip for clip in p95s if p95s[clip] > 2.0 or medians.get(clip, 0.0) > 0.5)
+    rows.append([f"3D synthetic (head turns, a hand, light, low resolution) — targets ≤ 0.5 / ≤ 2 px on "
+                 f"every clip {'not met' if missed else 'met'}",
+                 f"visible vertices {visible:.2f} px median, {visible95:.2f} px p95 (median of the "
+                 f"{len(p95s)} clips)" + "".join(f"; {clip.removeprefix('3D: ')}: {medians[clip]:.2f} / "
+                                                 f"{p95s[clip]:.2f} px" for clip in missed)])
     recovered, recovered95 = (_kind_median(sweep, kinds, "3D synthetic",
                                            f"covered vertices {q} px 10 frames after the hand")
                               for q in ("median", "p95"))
@@ -79,11 +88,15 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
                  else "not measured: the face was declared lost before the hand left"])
     speed = next(r for name, r in results["speed"].items() if name.startswith("single_face"))
     ms = speed["chain_ms_median"]
+    typical = speed["chain_ms_median_of_runs"]
+    verdict = ("not met" if ms > SPEED_TARGET_MS else "met" if typical <= SPEED_TARGET_MS
+               else "met by the fastest run, not by the median run")
     face_mesh = results["mediapipe"]["runs"]["468 landmarks"]
     rows.append([f"speed, the capture chain at 640x360 with the per-frame landmark fit, one core — target "
-                 f"≤ {SPEED_TARGET_MS:.0f} ms {'met' if ms <= SPEED_TARGET_MS else 'not met'}",
+                 f"≤ {SPEED_TARGET_MS:.0f} ms {verdict}",
                  f"{ms:.1f} ms a frame (fastest of {speed['runs']} runs; median of the runs "
-                 f"{speed['chain_ms_median_of_runs']:.1f}); MediaPipe FaceMesh on the same machine "
+                 f"{speed['chain_ms_median_of_runs']:.1f}; the machine's reference workload "
+                 f"{speed['reference_workload_ms']:.0f} ms); MediaPipe FaceMesh on the same machine "
                  f"{face_mesh['ms_median']:.1f} ms"])
     largest = max(results["memory"]["runs"], key=lambda r: r["frames"])
     rows.append([f"batch mode memory, {largest['frames']:,} frames at 640x480",
