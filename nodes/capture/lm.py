@@ -169,7 +169,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     initial guess — a feature point that jumped — from leading LM into a
     wrong local minimum. ``anchor`` (H, 2), an independent landmark estimate
     of this frame, adds :func:`anchor_term` on the feature vertices (each
-    scaled by ``anchor_weights`` (H,), when given); ``prior`` (F,), the
+    scaled by ``anchor_weights`` (H,), when given), weighted by
+    ``anchor_weight`` times the data curvature at the start times
+    :func:`anchor_share` (per-pixel data terms); ``prior`` (F,), the
     triangles' visibility on the previous frame, keeps covered pixels out of
     the gain and bias fit. ``term`` and ``smoothness`` (the bound form and its
     trace, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
