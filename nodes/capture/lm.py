@@ -242,14 +242,13 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
         sampled = None
     x = x.copy()
+    weigh_anchor = anchor_scale < 0 and term.per_pixel and params.anchor_full_at > 0
+    if (robust_data or weigh_anchor) and sampled is None:
+        sampled = sample_residuals(refs, stack, x, shading, prior)
     occlusion = None
     if robust_data:
-        if sampled is None:
-            sampled = sample_residuals(refs, stack, x, shading, prior)
         occlusion = (params.occlusion, residual_scale([s.residual for s in sampled]))
-    if anchor_scale < 0 and term.per_pixel and params.anchor_full_at > 0:
-        if sampled is None:
-            sampled = sample_residuals(refs, stack, x, shading, prior)
+    if weigh_anchor:
         noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
     cost, grad, bands, seen = evaluate(x, sampled=sampled)
     mu = 1e-3

@@ -7,20 +7,8 @@ import numpy as np
 import pytest
 from nodeflow_capture.capture.lm import LMParams
 from nodeflow_capture.capture.mesh_model import MeshModel
-from nodeflow_capture.capture.meshing import build_mesh
 from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
-from nodeflow_capture.markup import load_markup
-from nodeflow_capture.synthetic_face import SyntheticFace
 from nodeflow_capture.types import Frame
-
-
-@pytest.fixture(scope="module")
-def scene():
-    src = SyntheticFace("s", SyntheticFace.Params(frames=1, noise=0.5, brightness=0))
-    src.open()
-    _, out = next(iter(src.packets()))
-    pts = load_markup("capture44").select(out["landmarks"])
-    return out["frame"], build_mesh(pts, load_markup("capture44"), 250)
 
 
 def _warped(frame: Frame, a: np.ndarray) -> Frame:

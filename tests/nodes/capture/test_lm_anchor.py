@@ -8,10 +8,7 @@ import numpy as np
 import pytest
 from nodeflow_capture.capture.lm import LMParams, anchor_share, anchor_term
 from nodeflow_capture.capture.mesh_model import MeshModel
-from nodeflow_capture.capture.meshing import build_mesh
 from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
-from nodeflow_capture.markup import load_markup
-from nodeflow_capture.synthetic_face import SyntheticFace
 from nodeflow_capture.types import Frame
 
 from tests.nodes.capture.test_folds import MESH
@@ -54,19 +51,9 @@ def test_anchor_share_follows_the_tracking_error_against_the_fits():
     assert anchor_share(2.0, 200.0, 67.0, LMParams(anchor_full_at=0)) == 1.0
 
 
-@pytest.fixture(scope="module")
-def face():
-    """A synthetic face's first frame and its mesh."""
-    src = SyntheticFace("s", SyntheticFace.Params(frames=1, noise=0.5, brightness=0))
-    src.open()
-    _, out = next(iter(src.packets()))
-    markup = load_markup("capture44")
-    return out["frame"], build_mesh(markup.select(out["landmarks"]), markup, 250)
-
-
-def _biased_anchor_pull(face, params: LMParams, blur: float = 0.0, noise: float = 0.0) -> float:
+def _biased_anchor_pull(scene, params: LMParams, blur: float = 0.0, noise: float = 0.0) -> float:
     """Mean x offset (px) of the tracked feature vertices from the truth, every anchor point 8 px to +x."""
-    frame, mesh = face
+    frame, mesh = scene
     a = np.float32([[1.0, 0.0, 1.5], [0.0, 1.0, -1.0]])
     img = cv2.warpAffine(frame.bgr, a, frame.bgr.shape[1::-1], flags=cv2.INTER_CUBIC,
                          borderMode=cv2.BORDER_REFLECT).astype(np.float64)
@@ -83,12 +70,12 @@ def _biased_anchor_pull(face, params: LMParams, blur: float = 0.0, noise: float 
     return float((out["vertices"] - truth)[mesh.feature_index, 0].mean())
 
 
-def test_a_biased_anchor_pulls_less_where_the_image_tracks_well(face):
+def test_a_biased_anchor_pulls_less_where_the_image_tracks_well(scene):
     full, share = LMParams(anchor_full_at=0, iterations=5), LMParams(iterations=5)
-    crisp = _biased_anchor_pull(face, share) / _biased_anchor_pull(face, full)
+    crisp = _biased_anchor_pull(scene, share) / _biased_anchor_pull(scene, full)
     # blurred (sigma 6 px) and noisy (5 gray levels) against the crisp reference: the image says less
-    poor = _biased_anchor_pull(face, share, 6.0, 5.0) / _biased_anchor_pull(face, full, 6.0, 5.0)
+    poor = _biased_anchor_pull(scene, share, 6.0, 5.0) / _biased_anchor_pull(scene, full, 6.0, 5.0)
     assert crisp < 0.6  # measured 0.50 (share 0.19)
     assert poor > crisp + 0.2  # 0.81 (share 0.56)
     always = LMParams(anchor_full_at=1e-6, iterations=5)  # the share is 1 on any image
-    assert _biased_anchor_pull(face, always) == _biased_anchor_pull(face, full)
+    assert _biased_anchor_pull(scene, always) == _biased_anchor_pull(scene, full)
