@@ -11,7 +11,10 @@
 All on one core (BLAS limited to one thread); medians and 95th percentiles.
 With ``--accuracy``: every search evaluated on all the held-out faces (as
 ``nodeflow asm eval`` does for one), a Markdown table beside the JSON and the
-cumulative error curves of all of them in one PNG.
+cumulative error curves of all of them in one PNG; and the default search on
+the same faces each with a random occluder in front (as in training, from a
+fixed seed): the error of the covered and of the visible landmarks, and how
+many covered ones the fit reports covered.
 
     python benchmarks/bench_asm.py --json benchmarks/results/asm.json --accuracy --ced docs/asm_ced.png
 """
@@ -25,11 +28,12 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from nodeflow_capture.asm.dataset import find_faces
+from nodeflow_capture.asm.dataset import detection_matches, find_faces
 from nodeflow_capture.asm.detect import FaceDetector
-from nodeflow_capture.asm.evaluate import THRESHOLD, evaluate_faces, plot_ced, summarise
+from nodeflow_capture.asm.evaluate import THRESHOLD, evaluate_faces, nme, plot_ced, summarise
 from nodeflow_capture.asm.fit import fit_asm, start_shape
 from nodeflow_capture.asm.model_file import ASMModel
+from nodeflow_capture.asm.occlusion import covered_labels, occlude, occluder_mask, occluder_texture
 from nodeflow_capture.shared_data import shared_data_dir
 from results_io import RESULTS, markdown_table, write_doc_tables, write_results
 
@@ -74,6 +78,7 @@ def main() -> None:
     parser.add_argument("--accuracy", action="store_true",
                         help="also evaluate every search on all held-out faces")
     parser.add_argument("--ced", type=Path, help="with --accuracy: write the error curves here (PNG)")
+    parser.add_argument("--model", type=Path, help="model file (default: the shipped model)")
     parser.add_argument("--docs", action="store_true",
                         help=f"with --accuracy: also write {RESULTS_JSON.name} and its tables in docs/")
     args = parser.parse_args()
@@ -82,7 +87,9 @@ def main() -> None:
     data = shared_data_dir()
     if data is None:
         raise SystemExit("the shared data (faces68, video) is needed: set NODEFLOW_DATA")
-    model = ASMModel.load()
+    if args.docs and args.model:
+        parser.error("--docs describes the shipped model: leave out --model")
+    model = ASMModel.load(args.model)
     detector = FaceDetector()
     video_detector = FaceDetector(confirm_fallbacks=True)
     results: dict = {}
@@ -112,8 +119,9 @@ def main() -> None:
         print(f"{label:34}{r['median_ms']:>10.1f}{r['p95_ms']:>10.1f}{r['n']:>6}")
     if args.accuracy:
         results["accuracy"] = accuracy(model, data, args.ced)
-        table = accuracy_table(results["accuracy"])
-        print(table)
+        results["occluded"] = occluded_accuracy(model, data)
+        print(accuracy_table(results["accuracy"]))
+        print(occluded_table(results["occluded"]))
     write_results(args.json or (RESULTS_JSON if args.docs else None), results)
     if args.docs:
         write_doc_tables(doc_tables(results))
@@ -128,7 +136,8 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
                            [[label, f"{r['median_ms']:.1f}", f"{r['p95_ms']:.1f}", r["n"]]
                             for label, r in rows])
     return {"asm_speed": ("performance.md", speed),
-            "asm_accuracy": ("accuracy.md", accuracy_table(results["accuracy"]))}
+            "asm_accuracy": ("accuracy.md", accuracy_table(results["accuracy"])),
+            "asm_occluded": ("accuracy.md", occluded_table(results["occluded"]))}
 
 
 def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:
@@ -148,6 +157,64 @@ def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:
     if ced is not None:
         plot_ced(curves, len(faces), ced)
     return out
+
+
+def occluded_accuracy(model: ASMModel, data: Path, seed: int = 99) -> dict:
+    """The default search on the held-out faces, each with a random occluder in front.
+
+    The occluders are drawn as in training (:mod:`nodeflow_capture.asm.occlusion`;
+    pieces of 20 other held-out photos or smooth skin) from ``seed``; the
+    search starts from the detection on the uncovered photo, so what is
+    measured is the fit, not the detector. Mean per-landmark NME of the
+    covered and of the visible landmarks over the faces, and the share of
+    covered (visible) landmarks whose covered probability is above 0.5.
+    """
+    held_out = set(model.meta["validation_faces"])
+    faces = [f for f in find_faces(data / "faces68" / "train") if f.name in held_out]
+    detector = FaceDetector()
+    rng = np.random.default_rng(seed)
+    sources = [f.load()[0].astype(np.float32) for f in faces[:20]]
+    covered_err, visible_err, p_covered, p_visible = [], [], [], []
+    with limit_threads(1):
+        for face in faces:
+            gray, truth = face.load()
+            found = detector.detect(gray)
+            if found is None or not detection_matches(found, truth):
+                continue
+            side = max(gray.shape)
+            alpha = occluder_mask(rng, side, truth)[:gray.shape[0], :gray.shape[1]]
+            texture = occluder_texture(rng, side, sources)[:gray.shape[0], :gray.shape[1]]
+            image = occlude(gray.astype(np.float32), alpha, texture).astype(np.uint8)
+            under = covered_labels(alpha, truth)
+            fit = fit_asm(model, image, start_shape(model, found))
+            errors = nme(fit.points, truth)
+            visible_err.append(float(errors[~under].mean()))
+            if under.any():
+                covered_err.append(float(errors[under].mean()))
+            if fit.covered is not None:
+                p_covered += fit.covered[under].tolist()
+                p_visible += fit.covered[~under].tolist()
+    out = {"faces": len(visible_err), "faces_with_covered_landmarks": len(covered_err),
+           "covered_nme_mean": float(np.mean(covered_err)),
+           "covered_nme_median": float(np.median(covered_err)),
+           "visible_nme_mean": float(np.mean(visible_err)),
+           "visible_nme_median": float(np.median(visible_err)),
+           "covered_landmark_share": len(p_covered) / max(len(p_covered) + len(p_visible), 1)}
+    if p_covered:
+        out["covered_found"] = float(np.mean(np.asarray(p_covered) > 0.5))
+        out["visible_called_covered"] = float(np.mean(np.asarray(p_visible) > 0.5))
+    return out
+
+
+def occluded_table(occ: dict) -> str:
+    """Markdown table of :func:`occluded_accuracy`."""
+    found = (f"{100 * occ['covered_found']:.0f} % / {100 * occ['visible_called_covered']:.1f} %"
+             if "covered_found" in occ else "(no classifier)")
+    return ("| faces (with covered landmarks) | covered landmarks, NME mean / median | visible landmarks, "
+            "NME mean / median | reported covered: of the covered / of the visible |\n|---|---|---|---|\n"
+            f"| {occ['faces']} ({occ['faces_with_covered_landmarks']}) | {occ['covered_nme_mean']:.4f} / "
+            f"{occ['covered_nme_median']:.4f} | {occ['visible_nme_mean']:.4f} / "
+            f"{occ['visible_nme_median']:.4f} | {found} |")
 
 
 def accuracy_table(acc: dict) -> str:

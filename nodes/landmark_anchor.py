@@ -91,7 +91,7 @@ class LandmarkAnchor(Node):
     init = Input(POINTS, optional=True, description="points of a detection (first frame, re-detection)")
     anchor = Output(POINTS, description="the landmark estimate, feature points in markup order, px")
     confidence = Output(CONFIDENCE, description="per point, 0..1: how far to trust it (contour points "
-                        "less as the head turns)")
+                        "less as the head turns; points the fit finds covered hardly at all)")
     score = Output(Value(float), description="fit score: patch Mahalanobis distance per value (~1 on a "
                    "face; large off one); 0 for init points")
     point_scores = Output(CONFIDENCE, description="the same per point (H,): high where a point's patch "
@@ -205,7 +205,9 @@ class LandmarkAnchor(Node):
             if checked is not None:
                 fit, anchor = checked
         self._previous = anchor
+        confidence = self._confidence(np.asarray(points, np.float64))
+        if fit.covered is not None:
+            confidence *= (1 - self._selection @ fit.covered).astype(np.float32)
         return {"anchor": anchor.astype(np.float32), "score": float(fit.score),
                 "point_scores": (self._selection @ fit.point_scores).astype(np.float32),
-                "confidence": self._confidence(np.asarray(points, np.float64)),
-                "ms": 1000 * (time.perf_counter() - t0)}
+                "confidence": confidence, "ms": 1000 * (time.perf_counter() - t0)}

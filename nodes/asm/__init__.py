@@ -3,6 +3,7 @@
 ``layout`` (the markup's contours, groups, mirror map), ``shape_model``
 (Procrustes alignment, PCA point distribution model), ``profiles`` (gray-level
 derivative profiles along contour normals and their Mahalanobis models),
-``detect`` (OpenCV cascades), ``model_file`` (the shipped ``.npz``),
-``train``, ``fit`` (multi-resolution search) and ``evaluate``.
+``detect`` (OpenCV cascades), ``occlusion`` (occluded training faces, the
+covered classifier), ``model_file`` (the shipped ``.npz``), ``train``, ``fit``
+(multi-resolution search) and ``evaluate``.
 """

@@ -42,6 +42,10 @@ class FitResult:
         Search iterations over all levels.
     ms : float
         Time taken, milliseconds.
+    covered : (N,) float64, optional
+        Each landmark's probability of being covered (a hand, hair in front
+        of it), from the covered classifier on the last regression stage's
+        descriptors; None for a model without one or a search without stages.
     """
 
     points: np.ndarray
@@ -50,6 +54,7 @@ class FitResult:
     iterations: int
     ms: float
     point_scores: np.ndarray | None = None
+    covered: np.ndarray | None = None
 
 
 def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
@@ -64,9 +69,11 @@ def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
     s, shape_model = model.settings, model.shape_model
     frame = face_frame(gray, start, s.reference_radius, s.side_radii, s.levels)
     pose, b = shape_model.fit(frame.to_crop(start))
-    iterations = 0
+    iterations, covered = 0, None
     if s.search in ("regression", "regression+profiles"):
-        pose, b, iterations = _regression_search(model, frame, pose, b)
+        pose, b, iterations, last = _regression_search(model, frame, pose, b)
+        if model.covered is not None and last is not None:
+            covered = model.covered.probability(last)
     if s.search != "regression":
         levels = range(s.levels - 1, -1, -1) if s.search == "profiles" else [0]
         pose, b, more = _profile_search(model, frame, pose, b, levels)
@@ -74,14 +81,16 @@ def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
     x = shape_model.image_shape(pose, b)
     scores = point_scores(model, frame.levels[0], x, pose.angle)
     return FitResult(frame.to_image(x), b, float(scores.mean()), iterations,
-                     1000 * (time.perf_counter() - t0), scores)
+                     1000 * (time.perf_counter() - t0), scores, covered)
 
 
 def _regression_search(model: ASMModel, frame: FaceFrame, pose: Similarity,
-                       b: np.ndarray) -> tuple[Similarity, np.ndarray, int]:
+                       b: np.ndarray) -> tuple[Similarity, np.ndarray, int, np.ndarray | None]:
+    """(pose, b, stages run, the last stage's descriptors (N, D) or None)."""
+    seen = None
     for stage in model.stages:
-        pose, b = apply_stage(stage, model.basis, model.shape_model, frame, pose, b)
-    return pose, b, len(model.stages)
+        pose, b, seen = apply_stage(stage, model.basis, model.shape_model, frame, pose, b)
+    return pose, b, len(model.stages), seen
 
 
 def _profile_search(model: ASMModel, frame: FaceFrame, pose: Similarity, b: np.ndarray,

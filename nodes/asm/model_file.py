@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.asm.occlusion import CoveredClassifier
 from nodeflow_capture.asm.regression import Stage
 from nodeflow_capture.asm.shape_model import ShapeModel
 from nodeflow_capture.errors import InputError
@@ -22,6 +23,7 @@ FORMAT = "nodeflow-asm"
 FORMAT_VERSION = 2
 PATCH_ARRAYS = ("mean", "basis", "inv_var", "inv_rest")
 STAGE_ARRAYS = ("feature_mean", "weights", "target_mean")
+COVERED_ARRAYS = ("feature_mean", "weights", "target_mean", "scale", "bias")
 
 DEFAULT_MODEL = Path(__file__).resolve().parents[1] / "data" / "asm_ibug68.npz"
 
@@ -30,6 +32,13 @@ def _stored_dtype(key: str) -> type:
     """Half precision (relative error 5e-4) for the two big arrays, the patch basis and the
     regression weights, which keeps the shipped file small; single precision for the rest."""
     return np.float16 if key == "patch_basis" or key.endswith("_weights") else np.float32
+
+
+def _covered_classifier(arrays: dict) -> CoveredClassifier | None:
+    """The covered classifier of a model file's arrays, or None for a file without one."""
+    if "covered_bias" not in arrays:
+        return None
+    return CoveredClassifier(*(arrays[f"covered_{k}"].astype(np.float32) for k in COVERED_ARRAYS))
 
 
 @dataclass(frozen=True)
@@ -68,6 +77,9 @@ class SearchSettings:
         HOG cells per side around each landmark in the regression stages.
     starts_per_face : int
         Random starting shapes per training shape for the regression stages.
+    occluded_starts : int
+        More starts per training shape on a copy of it with a random occluder
+        in front (0: no occluded training, no covered classifier).
     start_spread : float
         Factor on the measured start-pose covariance when drawing training starts.
     regression_ridge : float
@@ -90,6 +102,7 @@ class SearchSettings:
     stages: tuple = ((1, 4), (1, 4), (1, 3), (0, 4), (0, 3))
     hog_cells: int = 3
     starts_per_face: int = 12
+    occluded_starts: int = 4
     start_spread: float = 1.5
     regression_ridge: float = 3.0
     search: str = "regression"
@@ -115,6 +128,9 @@ class ASMModel:
         Regression stages (:mod:`nodeflow_capture.asm.regression`), run before the profile search.
     basis : (2N, C) float
         Their correction basis.
+    covered : CoveredClassifier, optional
+        Which landmarks are covered, from the last stage's descriptors
+        (:mod:`nodeflow_capture.asm.occlusion`).
     """
 
     shape_model: ShapeModel
@@ -126,6 +142,7 @@ class ASMModel:
     meta: dict = field(default_factory=dict)
     stages: list = field(default_factory=list)
     basis: np.ndarray | None = None
+    covered: CoveredClassifier | None = None
 
     def save(self, path: Path) -> None:
         """Write the model to ``path`` (.npz, compressed)."""
@@ -141,6 +158,8 @@ class ASMModel:
             arrays.update({f"stage{i}_{k}": getattr(stage, k) for k in STAGE_ARRAYS})
         if self.basis is not None:
             arrays["basis"] = self.basis
+        if self.covered is not None:
+            arrays.update({f"covered_{k}": getattr(self.covered, k) for k in COVERED_ARRAYS})
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as fh:
             np.savez_compressed(fh, meta=np.array(json.dumps(header)),
@@ -177,7 +196,7 @@ class ASMModel:
             model = cls(shape, arrays["profile_mean"], arrays["profile_inv_cov"], patches, boxes, settings,
                         {k: v for k, v in header.items()
                          if k not in ("format", "format_version", "settings", "limit", "box_kinds")},
-                        stages, arrays.get("basis"))
+                        stages, arrays.get("basis"), _covered_classifier(arrays))
         except (KeyError, TypeError) as exc:
             raise InputError(f"{path}: ASM model file is incomplete (missing {exc})") from exc
         n, p = model.profile_mean.shape[1:]

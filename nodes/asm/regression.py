@@ -68,19 +68,23 @@ def features(frame: FaceFrame, points: np.ndarray, angle: float, level: int, cel
 
 
 def apply_stage(stage: Stage, basis: np.ndarray, shape_model: ShapeModel, frame: FaceFrame,
-                pose: Similarity, b: np.ndarray, fit_iterations: int = 2) -> tuple[Similarity, np.ndarray]:
+                pose: Similarity, b: np.ndarray,
+                fit_iterations: int = 2) -> tuple[Similarity, np.ndarray, np.ndarray]:
     """One stage's correction of (pose, b), followed by the constrained shape-model fit.
 
-    The fit starts from the previous stage's parameters ``b``, so two of its
-    alternations suffice: on the 242 held-out faces two and four give the same
-    figures (mean NME 0.0596, failure rate 0.073), one a median of 0.0397
-    instead of 0.0395.
+    Returns the new pose and parameters and the (N, D) descriptors the stage
+    read (the last stage's also tell which landmarks are covered,
+    :mod:`nodeflow_capture.asm.occlusion`). The fit starts from the previous
+    stage's parameters ``b``, so two of its alternations suffice: on the 242
+    held-out faces two and four give the same figures (mean NME 0.0596,
+    failure rate 0.073), one a median of 0.0397 instead of 0.0395.
     """
     model_shape = shape_model.shape(b)
     f = features(frame, pose.apply(model_shape), pose.angle, stage.level, stage.cell, stage.cells)
     coef = (f - stage.feature_mean) @ stage.weights + stage.target_mean
     corrected = model_shape + (basis @ coef).reshape(-1, 2)
-    return shape_model.fit(pose.apply(corrected), b=b, iterations=fit_iterations)
+    pose, b = shape_model.fit(pose.apply(corrected), b=b, iterations=fit_iterations)
+    return pose, b, f.reshape(len(model_shape), -1)
 
 
 def ridge_fit(x: np.ndarray, y: np.ndarray, ridge: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -103,13 +107,16 @@ def ridge_fit(x: np.ndarray, y: np.ndarray, ridge: float) -> tuple[np.ndarray, n
 
 
 def train_stage(level: int, cell: int, cells: int, samples: list, basis: np.ndarray,
-                shape_model: ShapeModel, ridge: float) -> Stage:
+                shape_model: ShapeModel, ridge: float) -> tuple[Stage, np.ndarray]:
     """Train one stage on ``samples``: (frame, truth crop points (N, 2), pose, b) per start.
 
-    The caller moves the samples on with :func:`apply_stage` afterwards.
+    Returns the stage and the descriptors it was trained on, (S, N, D)
+    float32. The caller moves the samples on with :func:`apply_stage` afterwards.
     """
+    n = len(shape_model.mean)
     x = np.stack([features(fr, pose.apply(shape_model.shape(b)), pose.angle, level, cell, cells)
-                  for fr, _, pose, b in samples]).astype(np.float64)
+                  for fr, _, pose, b in samples]).astype(np.float32)
     y = np.stack([basis.T @ (pose.invert(truth) - shape_model.shape(b)).ravel()
-                  for _, truth, pose, b in samples]).astype(np.float32)
-    return Stage(level, cell, cells, *ridge_fit(x, y.astype(np.float64), ridge))
+                  for _, truth, pose, b in samples])
+    stage = Stage(level, cell, cells, *ridge_fit(x.astype(np.float64), y, ridge))
+    return stage, x.reshape(len(samples), n, -1)

@@ -5,7 +5,10 @@ per level and landmark, the mean and covariance of the normalised derivative
 profiles (1D), and at the finest level of gradient patches (2D), at the true points; per detector
 kind, the median true shape in the detection box; the pose scatter of those
 starting shapes around the truth, from which the regression stages draw
-their training starts. The validation faces are left out and named in the file.
+their training starts. Each training shape is also shown with a random
+occluder in front of it (:mod:`nodeflow_capture.asm.occlusion`), from which
+the stages learn to place covered landmarks and a classifier per landmark
+learns which are covered. The validation faces are left out and named in the file.
 """
 
 from __future__ import annotations
@@ -13,13 +16,21 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 from nodeflow_capture.asm.dataset import detection_matches, find_faces, mirror_face, split
 from nodeflow_capture.asm.detect import FaceDetector
-from nodeflow_capture.asm.face_frame import face_frame
+from nodeflow_capture.asm.face_frame import FaceFrame, face_frame
 from nodeflow_capture.asm.fit import start_shape
 from nodeflow_capture.asm.layout import ibug68
 from nodeflow_capture.asm.model_file import ASMModel, SearchSettings
+from nodeflow_capture.asm.occlusion import (
+    covered_labels,
+    occlude,
+    occluder_mask,
+    occluder_texture,
+    train_covered_classifier,
+)
 from nodeflow_capture.asm.patches import gradient_patches, sample_grids, train_patch_model
 from nodeflow_capture.asm.profiles import profiles_at, train_profile_model
 from nodeflow_capture.asm.regression import apply_stage, correction_basis, train_stage
@@ -47,6 +58,17 @@ def pose_scatter(shape_model: ShapeModel, pairs: list) -> tuple[np.ndarray, np.n
         rel.append([ps[0] - pt[0], ps[1] - pt[1], (ps[2] - pt[2]) / scale, (ps[3] - pt[3]) / scale])
     rel = np.asarray(rel)
     return rel.mean(axis=0), np.cov(rel.T)
+
+
+def occluded_frame(frame: FaceFrame, crop_points: np.ndarray, sources: list[np.ndarray],
+                   rng: np.random.Generator) -> tuple[FaceFrame, np.ndarray]:
+    """The face crop with a random occluder in front of it, and which of its landmarks it covers (N,) bool."""
+    crop = frame.levels[0]
+    alpha = occluder_mask(rng, crop.shape[0], crop_points)
+    levels = [occlude(crop, alpha, occluder_texture(rng, crop.shape[0], sources))]
+    for _ in range(len(frame.levels) - 1):
+        levels.append(cv2.pyrDown(levels[-1]))
+    return FaceFrame(levels, frame.affine), covered_labels(alpha, crop_points)
 
 
 def train_asm(data: Path, settings: SearchSettings | None = None, variance_kept: float = 0.98,
@@ -111,24 +133,32 @@ def train_asm(data: Path, settings: SearchSettings | None = None, variance_kept:
     scatter_mean, scatter_cov = pose_scatter(shape_model, pairs)
     basis = correction_basis(shape_model)
     rng = np.random.default_rng(seed)
-    samples = []
+    sources = [frame.levels[0] for frame in frames]
+    samples, covered = [], []
     for frame, (_, crop_pts) in zip(frames, truths, strict=True):
-        for delta in rng.multivariate_normal(scatter_mean, scatter_cov * settings.start_spread,
-                                             settings.starts_per_face):
-            pose = shape_model.moved_pose(align_similarity(shape_model.mean, crop_pts), delta)
-            samples.append((frame, crop_pts, pose, np.zeros(shape_model.n_modes)))
+        shown = [(frame, np.zeros(len(crop_pts), bool), settings.starts_per_face)]
+        if settings.occluded_starts:
+            hidden, labels = occluded_frame(frame, crop_pts, sources, rng)
+            shown.append((hidden, labels, settings.occluded_starts))
+        for face, labels, count in shown:
+            for delta in rng.multivariate_normal(scatter_mean, scatter_cov * settings.start_spread, count):
+                pose = shape_model.moved_pose(align_similarity(shape_model.mean, crop_pts), delta)
+                samples.append((face, crop_pts, pose, np.zeros(shape_model.n_modes)))
+                covered.append(labels)
     stages = []
     for level, cell in tqdm(settings.stages, desc="regression stages", disable=not progress, unit="stage"):
-        stage = train_stage(level, cell, settings.hog_cells, samples, basis, shape_model,
-                            settings.regression_ridge)
+        stage, seen = train_stage(level, cell, settings.hog_cells, samples, basis, shape_model,
+                                  settings.regression_ridge)
         stages.append(stage)
-        samples = [(fr, t, *apply_stage(stage, basis, shape_model, fr, pose, b))
+        samples = [(fr, t, *apply_stage(stage, basis, shape_model, fr, pose, b)[:2])
                    for fr, t, pose, b in samples]
+    classifier = train_covered_classifier(seen, np.asarray(covered)) if settings.occluded_starts else None
     meta = {"data": str(data), "training_faces": len(train), "training_shapes": len(truths),
             "validation_faces": [f.name for f in validation], "variance_kept": variance_kept,
             "modes": shape_model.n_modes, "ridge": ridge,
             "box_shape_faces": {k: len(v) for k, v in kinds.items()},
             "start_pose_scatter": {"mean": scatter_mean.tolist(), "cov": scatter_cov.tolist()},
+            "occluded_landmark_share": float(np.mean(covered)),
             "seed": seed, "seconds": round(time.perf_counter() - t0, 1)}
     return ASMModel(shape_model, partial.profile_mean, partial.profile_inv_cov, patch_model, box_shapes,
-                    settings, meta, stages, basis)
+                    settings, meta, stages, basis, classifier)

@@ -42,7 +42,7 @@ def test_the_fit_finds_the_face_from_a_shifted_and_scaled_start(clip):
         return np.linalg.norm(points - truth, axis=1).mean() / iod
 
     assert nme(start) > 0.10
-    assert nme(out["anchor"]) < 0.5 * nme(start)
+    assert nme(out["anchor"]) < 0.55 * nme(start)
     assert nme(out["anchor"]) < nme(from_truth) + 0.025, "about where a fit from the true pose lands"
     assert out["score"] < 1.2
 

@@ -24,6 +24,8 @@ def test_save_and_load_round_trip(tmp_path):
     again = ASMModel.load(tmp_path / "m.npz")
     np.testing.assert_allclose(again.shape_model.modes, model.shape_model.modes, rtol=1e-6)
     np.testing.assert_allclose(again.stages[0].weights, model.stages[0].weights, rtol=1e-6)
+    np.testing.assert_allclose(again.covered.weights, model.covered.weights, rtol=1e-6)
+    np.testing.assert_allclose(again.covered.scale, model.covered.scale, rtol=1e-6)
     assert again.settings == model.settings
 
 
