@@ -8,10 +8,10 @@ modes); the corrected points are then fitted by the shape model with its
 parameters limited, as in every ASM step (Xiong & De la Torre 2013's
 supervised descent, kept inside the point distribution model).
 
-Training draws starting shapes around each training face the way the
-detector places them (pose scatter measured on the detected training faces)
-and runs the stages in sequence, each trained on where the previous ones
-leave the shapes.
+Training draws starting shapes around each training face, and around an
+occluded copy of it, the way the detector places them (pose scatter measured
+on the detected training faces) and runs the stages in sequence, each
+trained on where the previous ones leave the shapes.
 """
 
 from __future__ import annotations
@@ -76,8 +76,9 @@ def apply_stage(stage: Stage, basis: np.ndarray, shape_model: ShapeModel, frame:
     read (the last stage's also tell which landmarks are covered,
     :mod:`nodeflow_capture.asm.occlusion`). The fit starts from the previous
     stage's parameters ``b``, so two of its alternations suffice: on the 242
-    held-out faces two and four give the same figures (mean NME 0.0596,
-    failure rate 0.073), one a median of 0.0397 instead of 0.0395.
+    held-out faces two and four gave the same figures (mean NME 0.0596,
+    failure rate 0.073, with the model before occlusion training), one a
+    median of 0.0397 instead of 0.0395.
     """
     model_shape = shape_model.shape(b)
     f = features(frame, pose.apply(model_shape), pose.angle, stage.level, stage.cell, stage.cells)

@@ -7,8 +7,8 @@ kind, the median true shape in the detection box; the pose scatter of those
 starting shapes around the truth, from which the regression stages draw
 their training starts. Each training shape is also shown with a random
 occluder in front of it (:mod:`nodeflow_capture.asm.occlusion`), from which
-the stages learn to place covered landmarks and a classifier per landmark
-learns which are covered. The validation faces are left out and named in the file.
+the stages learn to place covered landmarks and a classifier learns which
+landmarks are covered. The validation faces are left out and named in the file.
 """
 
 from __future__ import annotations
