@@ -99,10 +99,9 @@ def main() -> None:
                   for g in video_frames(data / "video" / "no_face.mp4", 40)]
         results["detect_640x360_face"] = _stats(detection_times(video_detector, faces))
         results["detect_640x360_no_face"] = _stats(detection_times(video_detector, noface))
-        held_out = set(model.meta["validation_faces"])
         items = []
-        for face in find_faces(data / "faces68" / "train"):
-            if face.name in held_out and len(items) < args.faces:
+        for face in held_out_faces(model, data):
+            if len(items) < args.faces:
                 gray, _ = face.load()
                 found = detector.detect(gray)
                 if found is not None:
@@ -140,10 +139,15 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
             "asm_occluded": ("accuracy.md", occluded_table(results["occluded"]))}
 
 
+def held_out_faces(model: ASMModel, data: Path) -> list:
+    """The model's validation faces among the shared data's annotated photos, in name order."""
+    held_out = set(model.meta["validation_faces"])
+    return [f for f in find_faces(data / "faces68" / "train") if f.name in held_out]
+
+
 def accuracy(model: ASMModel, data: Path, ced: Path | None) -> dict:
     """Summaries (as ``nodeflow asm eval``) of every search on the model's held-out faces."""
-    held_out = set(model.meta["validation_faces"])
-    faces = [f for f in find_faces(data / "faces68" / "train") if f.name in held_out]
+    faces = held_out_faces(model, data)
     out, curves = {}, {}
     with limit_threads(1):
         for label, change in SEARCHES.items():
@@ -169,8 +173,7 @@ def occluded_accuracy(model: ASMModel, data: Path, seed: int = 99) -> dict:
     covered and of the visible landmarks over the faces, and the share of
     covered (visible) landmarks whose covered probability is above 0.5.
     """
-    held_out = set(model.meta["validation_faces"])
-    faces = [f for f in find_faces(data / "faces68" / "train") if f.name in held_out]
+    faces = held_out_faces(model, data)
     detector = FaceDetector()
     rng = np.random.default_rng(seed)
     sources = [f.load()[0].astype(np.float32) for f in faces[:20]]

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from nodeflow_capture.asm.regression import ridge_fit
+from nodeflow_capture.asm.shape_model import rms_radius
 
 
 def occluder_mask(rng: np.random.Generator, side: int, points: np.ndarray) -> np.ndarray:
@@ -30,8 +31,7 @@ def occluder_mask(rng: np.random.Generator, side: int, points: np.ndarray) -> np
     centre is a random landmark moved by up to half a radius, so any part of
     the face may be covered, from a corner to half of it.
     """
-    centre = points.mean(axis=0)
-    radius = float(np.sqrt(np.mean(np.sum((points - centre) ** 2, axis=1))))
+    radius = rms_radius(points)
     at = points[rng.integers(len(points))] + rng.uniform(-0.5, 0.5, 2) * radius
     axes = rng.uniform(0.4, 1.5, 2) * radius
     angle = float(rng.uniform(0, 180))
@@ -87,6 +87,11 @@ def covered_labels(alpha: np.ndarray, points: np.ndarray) -> np.ndarray:
     return alpha[ij[:, 1], ij[:, 0]] > 0.5
 
 
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    """The logistic function of ``z`` (any shape), its argument clipped to ±30 (no overflow)."""
+    return 1 / (1 + np.exp(-np.clip(z, -30, 30)))
+
+
 @dataclass(frozen=True)
 class CoveredClassifier:
     """Which landmarks are covered, from the descriptors of all of them at once.
@@ -117,7 +122,7 @@ class CoveredClassifier:
     def probability(self, features: np.ndarray) -> np.ndarray:
         """(N,) float64: each landmark's probability of being covered, from the descriptors (N, D)."""
         z = (features.ravel() - self.feature_mean) @ self.weights + self.target_mean
-        return 1 / (1 + np.exp(-np.clip(self.scale * z + self.bias, -30, 30)))
+        return _sigmoid(self.scale * z + self.bias)
 
 
 def train_covered_classifier(features: np.ndarray, covered: np.ndarray,
@@ -154,7 +159,7 @@ def logistic_calibration(z: np.ndarray, labels: np.ndarray,
     prior = y.mean(axis=0).clip(1e-4, 1 - 1e-4)
     theta = np.stack([np.ones(z.shape[1]), np.log(prior / (1 - prior))], axis=1)
     for _ in range(iterations):
-        p = 1 / (1 + np.exp(-np.clip(theta[:, 0] * z + theta[:, 1], -30, 30)))
+        p = _sigmoid(theta[:, 0] * z + theta[:, 1])
         r, q = p - y, p * (1 - p)
         grad = np.stack([(r * z).sum(axis=0), r.sum(axis=0)], axis=1)
         h = np.empty((z.shape[1], 2, 2))

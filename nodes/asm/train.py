@@ -152,7 +152,8 @@ def train_asm(data: Path, settings: SearchSettings | None = None, variance_kept:
         stages.append(stage)
         samples = [(fr, t, *apply_stage(stage, basis, shape_model, fr, pose, b)[:2])
                    for fr, t, pose, b in samples]
-    classifier = train_covered_classifier(seen, np.asarray(covered)) if settings.occluded_starts else None
+    classifier = (train_covered_classifier(seen, np.asarray(covered))
+                  if settings.occluded_starts and stages else None)
     meta = {"data": str(data), "training_faces": len(train), "training_shapes": len(truths),
             "validation_faces": [f.name for f in validation], "variance_kept": variance_kept,
             "modes": shape_model.n_modes, "ridge": ridge,

@@ -29,7 +29,8 @@ def _face_points() -> np.ndarray:
 
 
 def test_occluders_cover_part_of_the_face_never_all_of_it_and_blend_within_range():
-    points = _face_points() - _face_points().mean(axis=0) + 120
+    points = _face_points()
+    points = points - points.mean(axis=0) + 120
     rng = np.random.default_rng(0)
     shares = []
     sources = [rng.uniform(0, 255, (240, 240)).astype(np.float32)]
