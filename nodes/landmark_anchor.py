@@ -118,12 +118,13 @@ class LandmarkAnchor(Node):
         self._fit0: np.ndarray | None = None
         self._previous: np.ndarray | None = None
 
-    def _confidence(self, points: np.ndarray) -> np.ndarray:
+    def _confidence(self, points: np.ndarray, fit: np.ndarray | None = None) -> np.ndarray:
         """(H,) float32: 1, and ``contour_confidence / (1 + (turn / turn_scale)⁴)`` for the contour points.
 
         ``turn`` is the nose tip's offset from the middle of the outer eye
         corners along the eye line, over their distance, measured on
-        ``points`` (the tracked ones): about 0 for a frontal face and 0.3 at a
+        ``points`` (the tracked ones) and on the ``fit`` (H, 2), when given,
+        the larger of the two: about 0 for a frontal face and 0.3 at a
         30° head turn, where the contour points of a landmark fit lie on the
         silhouette and no longer on the skin the mesh vertices follow. Even on
         a frontal face a landmark model's contour is its least certain part
@@ -135,15 +136,27 @@ class LandmarkAnchor(Node):
         visible vertices were 0.34 / 2.7 px when it changed (0.38 / 4.0), the moving light's
         0.43 / 3.2 (0.48 / 4.7); on carphone the 29 inner points stay at
         2.86 % NME (2.87) and the 15 jaw points move to 6.64 % (6.43) — the
-        trackers' jaw is the outline, the mesh's the skin.
+        trackers' jaw is the outline, the mesh's the skin. Either measure
+        alone can miss a turn: a hand over the nose drags its LK point
+        towards the middle (the 3D hand clip, 27° turned as the hand reaches
+        the mouth: about 0.05 on the LK points, 0.24 on the fit; the contour's
+        confidence jumped from 0.01 to 0.26 while its fit was 11–32 px off,
+        and the mesh's jaw followed it), and a fit under an occluder keeps a
+        frontal proportion. Measured on both: the hand clip's visible vertices
+        0.37 / 3.86 → 0.35 / 3.48 px, its covered vertices 10 frames after it
+        0.44 / 1.77 → 0.29 / 1.42, the head turn's 1.41 → 1.34 p95.
         """
-        nose, left, right = points[self._turn_points]
-        axis = right - left
-        iod = max(float(np.linalg.norm(axis)), 1e-9)
-        turn = float((nose - 0.5 * (left + right)) @ axis) / iod**2
+        turn = max(abs(self._turn(p)) for p in ([points] if fit is None else [points, fit]))
         out = np.ones(len(points), np.float32)
         out[self._contour] = self.params.contour_confidence / (1.0 + (turn / self.params.turn_scale) ** 4)
         return out
+
+    def _turn(self, points: np.ndarray) -> float:
+        """The nose tip's offset along the eye line over the outer eye corners' distance (H, 2) → float."""
+        nose, left, right = points[self._turn_points]
+        axis = right - left
+        iod = max(float(np.linalg.norm(axis)), 1e-9)
+        return float((nose - 0.5 * (left + right)) @ axis) / iod**2
 
     def _debiased(self, fit: np.ndarray) -> np.ndarray:
         """(H, 2) a fit plus the init frame's offset, carried by the affine motion of the fit since then.
@@ -205,7 +218,7 @@ class LandmarkAnchor(Node):
             if checked is not None:
                 fit, anchor = checked
         self._previous = anchor
-        confidence = self._confidence(np.asarray(points, np.float64))
+        confidence = self._confidence(np.asarray(points, np.float64), anchor)
         if fit.covered is not None:
             confidence *= (1 - self._selection @ fit.covered).astype(np.float32)
         return {"anchor": anchor.astype(np.float32), "score": float(fit.score),

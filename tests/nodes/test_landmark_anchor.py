@@ -98,3 +98,21 @@ def test_a_detection_whose_fit_matches_worse_does_not_restart_a_chain_on_the_fac
     out = node.process(1, frame=clip[1]["frame"], points=truth)
     assert np.linalg.norm(out["anchor"] - truth, axis=1).mean() / iod < 0.08
     assert out["score"] < 1.2
+
+
+def test_the_contour_is_trusted_only_where_both_the_tracked_points_and_the_fit_look_frontal(clip):
+    markup = load_markup("capture44")
+    frontal = markup.select(clip[0]["landmarks"]).astype(np.float64)
+    node = _anchor()
+    nose, left, right = node._turn_points
+    frontal[nose] -= node._turn(frontal) * (frontal[right] - frontal[left])  # this photo's face is turned
+    assert node._turn(frontal) == pytest.approx(0.0, abs=1e-9)
+    turned = frontal.copy()
+    turned[nose] += 0.3 * (frontal[right] - frontal[left])  # the nose tip a 30° turn's way along the eye line
+    contour = node._contour
+    assert node._turn(turned) - node._turn(frontal) == pytest.approx(0.3)
+    alone = node._confidence(frontal)[contour]
+    assert alone.min() > 0.5 * node.params.contour_confidence
+    for points, fit in ((frontal, turned), (turned, frontal)):
+        assert node._confidence(points, fit)[contour].max() < 0.05 * alone.min()
+    assert np.all(node._confidence(frontal, turned)[~contour] == 1.0)
