@@ -50,7 +50,9 @@ variants:
     set: [capture/anchor.variant=none, capture/lm.occlusion=0, capture/lm.fold_free=false,
           capture/mesh.min_triangle_area=0, capture/lm.data_term=triangle_sum, capture/lm.smoothness=eq4,
           capture/lm.lam=10, capture/lm.reference=previous]
-  "no landmark anchor (pure tracking)": {set: [capture/anchor.variant=none]}
+  "no landmark anchor in the tracking (pure tracking; the monitor still checks the landmark fit)":
+    set: [capture/lm.anchor_weight=0]
+  "no landmark fit at all (pure tracking, unchecked)": {set: [capture/anchor.variant=none]}
   "landmark anchor on every 2nd frame": {set: [capture/anchor.every=2]}
   "landmark anchor posed on the previous fit": {set: [capture/anchor.start=previous]}
   "landmark anchor at full weight however crisp the image": {set: [capture/lm.anchor_full_at=0]}
@@ -65,6 +67,7 @@ variants:
   "LM data: normalised": {set: [capture/lm.data_term=normalised]}
   "LM smoothness: umbrella on frame motion, λ = 10": {set: [capture/lm.smoothness=vector, capture/lm.lam=10]}
   "LM smoothness: eq. 4 as written, λ = 10": {set: [capture/lm.smoothness=eq4, capture/lm.lam=10]}
+  "LM smoothness weight fixed (λ = 3 however noisy the image)": {set: [capture/lm.lam_at=0]}
   "LM": {grid: {capture/lm.lam: [0, 0.1, 1, 10, 30]}}
   "LM boundary shape (0: the boundary only smooth from frame to frame)": {grid: {capture/lm.boundary_shape: [0, 2]}}
   "LM reference: previous frame (the paper)": {set: [capture/lm.reference=previous]}

@@ -46,7 +46,14 @@ class LMParams(BaseModel):
     smoothness: Literal["eq4", "vector", "harmonic"] = Field(
         "harmonic", description="eq. 4 as written or umbrella (both on the frame-to-frame motion), or "
         "the cotangent Laplacian of the deformation from the mesh's reference")
-    lam: float = Field(3.0, ge=0, description="smoothness weight, relative to the data curvature")
+    lam: float = Field(3.0, ge=0, description="smoothness weight, relative to the data curvature, on a "
+                       "frame whose tracking error is lam_at")
+    lam_at: float = Field(0.25, ge=0, description="the smoothness weight follows the tracking's own "
+                          "per-frame error (RMS residual over data curvature, share of the landmark fit's "
+                          "error anchor_sigma): lam where it is this, in proportion around it within "
+                          "lam_range (0: always lam)")
+    lam_range: tuple[float, float] = Field((0.25, 5.0), description="least and most multiple of lam the "
+                                           "weight takes (lam_at)")
     boundary_shape: float = Field(1.0, ge=0, description="harmonic: weight of the boundary vertices' "
                                   "deformation from their neighbours' affine motion (0: the boundary "
                                   "is only kept smooth from frame to frame)")
@@ -115,29 +122,60 @@ def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: floa
     return float(width**2 * (k * np.log(q)).sum()), grad, diag
 
 
-def anchor_share(noise: float, curvature: float, radius: float, params: LMParams) -> float:
-    """Share of the anchor's weight (0..1] on a frame, from how certain the tracking is there.
+def tracking_error(noise: float, curvature: float, radius: float, params: LMParams) -> float:
+    """The tracking's own per-vertex error on a frame, as a share of the landmark fit's.
 
     ``noise`` (gray levels) is the RMS photometric residual at the start of
     the frame's search — image noise, appearance unlike the reference, an
     occluder all count — and ``curvature`` (gray levels² / px²) the mean of
     the data term's Hessian diagonal, so ``noise / √curvature`` (px) is the
     per-vertex error the image leaves the tracking; the landmark fit's is
-    ``anchor_sigma · radius`` (``radius``: the anchor points' RMS radius,
-    px). The share is their ratio over ``anchor_full_at``, capped at 1: the
+    ``anchor_sigma · radius`` (``radius``: the feature points' RMS radius,
+    px). Measured (median over the frames): 0.015 on the 2D synthetic
+    clips, 0.07–0.08 on the 640x480 3D renders (0.13 with the hand, up to
+    0.5 while it covers the face), 0.33 on ``single_face``, 0.55 on the
+    176x144 render and 1.1 on ``carphone``.
+    """
+    return float(noise / np.sqrt(max(curvature, 1e-12)) / (params.anchor_sigma * max(radius, 1e-9)))
+
+
+def smoothness_share(error: float, params: LMParams) -> float:
+    """The multiple of ``lam`` the smoothness weighs on a frame whose :func:`tracking_error` is ``error``.
+
+    ``error / lam_at`` within ``lam_range`` (1 with ``lam_at`` 0): the prior
+    weighs more where the image says less, as a posterior's would with the
+    data term's noise. A fixed weight cannot suit both ends: a crisp render
+    of a turning head is not a smooth 2D deformation (the nose's parallax,
+    the far cheek's foreshortening) and wants less (the 3D clips' p95 with
+    ``lam`` 1: 1.38 px, 3: 1.53, 10: 2.09), a blurred low-resolution clip
+    wants more (the real clips 4.11 %, 3.73 %, 3.56 % NME). With the
+    defaults (``lam`` 3, ``lam_at`` 0.25, 0.25–5): the 3D head turn's visible
+    vertices 0.25 / 1.34 → 0.17 / 1.02 px, the moving light's 1.54 → 1.34,
+    the hand's 3.48 → 3.39 and its covered vertices 10 frames after it
+    1.42 → 1.03 px p95, 176x144 1.32 → 1.36; carphone 4.10 → 3.81 % NME,
+    single_face 3.34 → 3.28 %; the 2D synthetic clips (error 0.015, so
+    ``lam`` 0.75) 0.057 / 0.306 → 0.066 / 0.200 px and 0.062 / 0.294 →
+    0.079 / 0.196 (astronaut, afw: their true motion is a smooth 2D warp, so
+    the prior's full weight lowered their median).
+    """
+    if params.lam_at <= 0:
+        return 1.0
+    low, high = params.lam_range
+    return float(np.clip(error / params.lam_at, low, high))
+
+
+def anchor_share(error: float, params: LMParams) -> float:
+    """Share of the anchor's weight (0..1] on a frame whose :func:`tracking_error` is ``error``.
+
+    The share is ``error / anchor_full_at``, capped at 1: the
     fit weighs fully where the image says little (a 176x144 clip, blur,
     compression, a hand over the face) and little where the match is crisp
     — where its own errors (a turned face's fit keeps a frontal proportion)
-    would only pull a well-tracked mesh away. The ratio measured (median
-    over the frames): 0.015 on the 2D synthetic clips, 0.07–0.08 on the
-    640x480 3D renders (0.13 with the hand, up to 0.5 while it covers the
-    face), 0.33 on ``single_face``, 0.55 on the 176x144 render and 1.1 on
-    ``carphone``.
+    would only pull a well-tracked mesh away.
     """
     if params.anchor_full_at <= 0:
         return 1.0
-    tracking = noise / np.sqrt(max(curvature, 1e-12))
-    return float(min(1.0, tracking / (params.anchor_full_at * params.anchor_sigma * max(radius, 1e-9))))
+    return float(min(1.0, error / params.anchor_full_at))
 
 
 def search_box(positions: list[np.ndarray], shape: tuple[int, int]) -> tuple[int, int, int, int]:
@@ -171,7 +209,9 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     of this frame, adds :func:`anchor_term` on the feature vertices (each
     scaled by ``anchor_weights`` (H,), when given), weighted by
     ``anchor_weight`` times the data curvature at the start times
-    :func:`anchor_share` (per-pixel data terms); ``prior`` (F,), the
+    :func:`anchor_share`; the smoothness weighs ``lam`` times
+    :func:`smoothness_share` (both from the :func:`tracking_error` at the
+    start, per-pixel data terms; ``lam`` alone otherwise); ``prior`` (F,), the
     triangles' visibility on the previous frame, keeps covered pixels out of
     the gain and bias fit. ``term`` and ``smoothness`` (the bound form and its
     trace, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
@@ -199,16 +239,19 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         else:
             bands = model.blocks_to_bands(blocks)
             curvature = float(bands[u].mean())
-        if params.lam > 0:
-            scale = params.lam * max(curvature, 1e-12) / trace
+        nonlocal anchor_scale, lam, error
+        if error is None and noise is not None:
+            error = tracking_error(noise, curvature, radius, params)
+            lam = params.lam * smoothness_share(error, params)
+        if lam > 0:
+            scale = lam * max(curvature, 1e-12) / trace
             sc, sg, sh = smooth(pos, x_prev, params.eps)
             cost = cost + scale * sc
             if bands is not None:
                 grad = grad + scale * sg
                 bands += scale * sh  # bands are this evaluation's own array
-        nonlocal anchor_scale
         if anchor_scale < 0:
-            share = anchor_share(noise, curvature, radius, params) if noise is not None else 1.0
+            share = anchor_share(error, params) if error is not None else 1.0
             anchor_scale = params.anchor_weight * max(curvature, 1e-12) * share
         if anchor_scale:
             ac, ag, adiag = anchor_term(model, pos, anchor, slack, width, anchor_weights)
@@ -219,7 +262,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         return cost, grad, bands, seen
 
     shading = params.shading if params.photometric else "none"
-    anchor_scale, width, slack, radius, noise = 0.0, 1.0, 0.0, 1.0, None
+    anchor_scale, width, slack, radius, noise, error, lam = 0.0, 1.0, 0.0, 1.0, None, None, params.lam
     if anchor is not None and params.anchor_weight > 0:
         anchor = np.asarray(anchor, np.float64)
         radius = rms_radius(anchor)
@@ -242,13 +285,17 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
         sampled = None
     x = x.copy()
-    weigh_anchor = anchor_scale < 0 and term.per_pixel and params.anchor_full_at > 0
-    if (robust_data or weigh_anchor) and sampled is None:
+    weigh_anchor = anchor_scale < 0 and params.anchor_full_at > 0
+    weigh_smoothness = params.lam > 0 and params.lam_at > 0
+    measure = term.per_pixel and (weigh_anchor or weigh_smoothness)
+    if (robust_data or measure) and sampled is None:
         sampled = sample_residuals(refs, stack, x, shading, prior)
     occlusion = None
     if robust_data:
         occlusion = (params.occlusion, residual_scale([s.residual for s in sampled]))
-    if weigh_anchor:
+    if measure:
+        if anchor_scale >= 0:
+            radius = rms_radius(x[model.mesh.feature_index])
         noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
     cost, grad, bands, seen = evaluate(x, sampled=sampled)
     mu = 1e-3

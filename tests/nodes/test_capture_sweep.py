@@ -11,7 +11,10 @@ def test_every_variant_of_the_capture_sweep_compiles(tmp_path):
     sweep = load_sweep(GRAPHS / "ablations" / "capture_sweep.yaml")
     variants = sweep.variants()
     assert "full: LK + PF + Laplacian + LM + anchor (defaults)" in variants
-    assert "no landmark anchor (pure tracking)" in variants and "LM reference: keyframes" in variants
+    assert "no landmark anchor in the tracking (pure tracking; the monitor still checks the landmark fit)" \
+        in variants
+    assert "no landmark fit at all (pure tracking, unchecked)" in variants
+    assert "LM reference: keyframes" in variants
     assert "LM capture/lm.lam=0.1" in variants and "mesh capture/mesh.vertices=600" in variants
     tasks = sweep.tasks(tmp_path, None)
     absent = sweep.not_applicable()

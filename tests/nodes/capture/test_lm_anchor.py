@@ -1,12 +1,12 @@
 """The landmark anchor term of the mesh tracker: free within its slack, Cauchy beyond, exact gradient;
-its weight falls where the image tracks better than the landmark fit."""
+its weight falls where the image tracks better than the landmark fit, and the smoothness's with it."""
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
 import pytest
-from nodeflow_capture.capture.lm import LMParams, anchor_share, anchor_term
+from nodeflow_capture.capture.lm import LMParams, anchor_share, anchor_term, smoothness_share, tracking_error
 from nodeflow_capture.capture.mesh_model import MeshModel
 from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
 from nodeflow_capture.types import Frame
@@ -44,11 +44,54 @@ def test_gradient_matches_finite_differences():
 
 def test_anchor_share_follows_the_tracking_error_against_the_fits():
     params = LMParams()  # anchor_sigma 0.05, anchor_full_at 0.45
-    # 176x144-like: noise 10 over curvature 100 is 1 px against 0.45 * 0.05 * 20 = 0.45 px: full weight
-    assert anchor_share(10.0, 100.0, 20.0, params) == 1.0
-    # a crisp 640x480 render: 3 / sqrt(200) = 0.21 px against 1.5 px
-    assert anchor_share(3.0, 200.0, 67.0, params) == pytest.approx(3 / np.sqrt(200) / (0.45 * 0.05 * 67))
-    assert anchor_share(2.0, 200.0, 67.0, LMParams(anchor_full_at=0)) == 1.0
+    # 176x144-like: noise 10 over curvature 100 is 1 px against 0.05 * 20 = 1 px: error 1, full weight
+    assert tracking_error(10.0, 100.0, 20.0, params) == pytest.approx(1.0)
+    assert anchor_share(1.0, params) == 1.0
+    # a crisp 640x480 render: 3 / sqrt(200) = 0.21 px against 0.05 * 67 = 3.35 px
+    crisp = tracking_error(3.0, 200.0, 67.0, params)
+    assert crisp == pytest.approx(3 / np.sqrt(200) / (0.05 * 67))
+    assert anchor_share(crisp, params) == pytest.approx(crisp / 0.45)
+    assert anchor_share(crisp, LMParams(anchor_full_at=0)) == 1.0
+
+
+def test_the_smoothness_weighs_in_proportion_to_the_tracking_error_within_its_range():
+    params = LMParams()  # lam_at 0.25, lam_range 0.25-5
+    assert smoothness_share(0.25, params) == pytest.approx(1.0)
+    assert smoothness_share(0.5, params) == pytest.approx(2.0)
+    assert smoothness_share(0.01, params) == pytest.approx(0.25)
+    assert smoothness_share(10.0, params) == pytest.approx(5.0)
+    assert smoothness_share(0.01, LMParams(lam_at=0)) == 1.0
+
+
+def _bump_error(scene, params: LMParams) -> float:
+    """RMS error (px) of the vertices near a local 2.5 px bump of the face the guess does not have."""
+    frame, mesh = scene
+    h, w = frame.shape
+    centre = mesh.vertices.mean(axis=0) + [25.0, 10.0]
+
+    def bump(xy: np.ndarray) -> np.ndarray:
+        return 2.5 * np.exp(-((xy - centre) ** 2).sum(axis=-1) / (2 * 18.0**2))[..., None] * [1.0, 0.6]
+
+    gy, gx = np.mgrid[0:h, 0:w].astype(np.float64)
+    grid = np.stack([gx, gy], axis=-1)
+    source = (grid - bump(grid)).astype(np.float32)  # frame 1 shows frame 0 at x - d(x)
+    frame1 = Frame(1, 1 / 30, cv2.remap(frame.bgr, source[..., 0], source[..., 1], cv2.INTER_CUBIC))
+    truth = mesh.vertices.astype(np.float64)
+    for _ in range(30):  # y - d(y) = v
+        truth = mesh.vertices + bump(truth)
+    lm = LMMeshTracker("lm", params)
+    lm.open()
+    v0 = lm.process(0, frame=frame, mesh=mesh)["vertices"]
+    out = lm.process(1, frame=frame1, mesh=mesh, guess=v0, prev_frame=frame, prev_vertices=v0)
+    near = np.linalg.norm(mesh.vertices - centre, axis=1) < 30
+    return float(np.sqrt(((out["vertices"] - truth)[near] ** 2).sum(axis=1).mean()))
+
+
+def test_on_a_crisp_image_the_mesh_follows_a_local_deformation_a_fixed_smoothness_flattens(scene):
+    # least squares: a 2.5 px bump on a crisp image would otherwise be taken for an occluder
+    adaptive = _bump_error(scene, LMParams(iterations=5, occlusion=0))
+    fixed = _bump_error(scene, LMParams(iterations=5, occlusion=0, lam_at=0))
+    assert adaptive < 0.8 * fixed  # measured 0.10 against 0.16 px (the share is 0.25 here)
 
 
 def _biased_anchor_pull(scene, params: LMParams, blur: float = 0.0, noise: float = 0.0) -> float:
