@@ -15,6 +15,10 @@ inputs:
   points: {default: null, description: "left first-frame points (.pts, .json or .csv) instead of the ASM"}
   vertices: {default: 300, description: approximate mesh vertex count}
   anchor_debias: {default: false, description: "with -i points=FILE: keep those points' offset from the per-frame landmark fit (they are corrections to keep); false: the fit also corrects a start that is off"}
+# Both views' LM smoothness at a fixed weight (lam_at 0): the depth is the
+# difference of the two views' errors, which a weight that each view sets from
+# its own image decorrelates (stylised head 0.31 / 1.23 mm fixed in both, 0.36 /
+# 1.31 following the error, 0.38 / 1.49 with only the right view fixed).
 nodes:
   src:
     type: CameraPair
@@ -25,7 +29,7 @@ nodes:
     inputs: {frame: src.frame, redetect: left.lost@prev}
   left:
     include: capture_core.yaml
-    with: {vertices: "${vertices}", anchor_debias: "${anchor_debias}"}
+    with: {vertices: "${vertices}", anchor_debias: "${anchor_debias}", lam_at: 0}
     inputs: {frame: src.frame, init: init.points}
   match:
     type: StereoMatch
@@ -33,6 +37,7 @@ nodes:
     inputs: {frame: src.frame, right: src.right, mesh: left.mesh@latest}
   right:
     include: capture_view.yaml
+    with: {lam_at: 0}
     inputs: {frame: src.right, mesh: match.right_mesh, init: match.points}
   tri:
     type: Triangulate

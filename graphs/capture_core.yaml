@@ -7,6 +7,7 @@ description: LK + ParticleFilter + LaplacianInit + LMMeshTracker on one view
 inputs:
   vertices: {default: 300, description: approximate mesh vertex count}
   anchor_debias: {default: true, description: "keep the init points' offset from the landmark fit (init points that are the convention: ground truth, corrected points); capture2d sets it false for ASM detections"}
+  lam_at: {default: 0.25, description: "LM's smoothness follows the tracking error where it is this (capture/lm.lam_at; 0: a fixed weight, as the stereo graphs set for both views)"}
 stream_inputs:
   frame: the frames
   init: first-frame feature points (44, px)
@@ -43,6 +44,7 @@ nodes:
              visibility: lm.visibility@prev}
   lm:
     type: LMMeshTracker
+    params: {lam_at: "${lam_at}"}
     inputs:
       frame: inputs.frame
       mesh: mesh.mesh@latest

@@ -4,6 +4,8 @@
 # points, the Laplacian initial guess, the LM mesh tracker, the loss monitor.
 name: capture_view
 description: LK + ParticleFilter + LaplacianInit + LMMeshTracker on a view with a given mesh
+inputs:
+  lam_at: {default: 0.25, description: "LM's smoothness follows the tracking error where it is this (capture/lm.lam_at; 0: a fixed weight, as the stereo graphs set for both views)"}
 stream_inputs:
   frame: the frames of this view
   mesh: the mesh in this view (first frame)
@@ -29,6 +31,7 @@ nodes:
     inputs: {mesh: inputs.mesh@latest, points: pf.points, base: lm.vertices@prev}
   lm:
     type: LMMeshTracker
+    params: {lam_at: "${lam_at}"}
     inputs:
       frame: inputs.frame
       mesh: inputs.mesh@latest

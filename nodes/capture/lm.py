@@ -25,7 +25,7 @@ from nodeflow_capture.capture.photometric import (
 )
 from nodeflow_capture.geometry import rms_radius
 from nodeflow_capture.types import Frame
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 
 class LMParams(BaseModel):
@@ -93,6 +93,13 @@ class LMParams(BaseModel):
     robust: float = Field(0.0, ge=0, description="Huber threshold in robust std of the residual "
                           "(pixels that do not match — teeth, silhouette — weigh less); 0: least squares")
 
+    @field_validator("lam_range")
+    @classmethod
+    def _ordered(cls, bounds: tuple[float, float]) -> tuple[float, float]:
+        if not 0 <= bounds[0] <= bounds[1]:
+            raise ValueError(f"lam_range must be two multiples 0 <= least <= most, got {list(bounds)}")
+        return bounds
+
 
 def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: float,
                 width: float, weights: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
@@ -146,9 +153,9 @@ def smoothness_share(error: float, params: LMParams) -> float:
     weighs more where the image says less, as a posterior's would with the
     data term's noise. A fixed weight cannot suit both ends: a crisp render
     of a turning head is not a smooth 2D deformation (the nose's parallax,
-    the far cheek's foreshortening) and wants less (the 3D clips' p95 with
-    ``lam`` 1: 1.38 px, 3: 1.53, 10: 2.09), a blurred low-resolution clip
-    wants more (the real clips 4.11 %, 3.73 %, 3.56 % NME). With the
+    the far cheek's foreshortening) and wants less (the 3D clips' p95 with a
+    fixed ``lam`` 1: 1.38 px, 3: 1.53, 10: 2.09), a blurred low-resolution
+    clip wants more (the real clips 4.11 %, 3.73 %, 3.56 % NME). With the
     defaults (``lam`` 3, ``lam_at`` 0.25, 0.25–5): the 3D head turn's visible
     vertices 0.25 / 1.34 → 0.17 / 1.02 px, the moving light's 1.54 → 1.34,
     the hand's 3.48 → 3.39 and its covered vertices 10 frames after it
@@ -156,7 +163,9 @@ def smoothness_share(error: float, params: LMParams) -> float:
     single_face 3.34 → 3.28 %; the 2D synthetic clips (error 0.015, so
     ``lam`` 0.75) 0.057 / 0.306 → 0.066 / 0.200 px and 0.062 / 0.294 →
     0.079 / 0.196 (astronaut, afw: their true motion is a smooth 2D warp, so
-    the prior's full weight lowered their median).
+    the prior's full weight lowered their median). The stereo graphs fix the
+    weight on both views (``lam_at`` 0): a weight each view sets from its own
+    image decorrelates their errors, whose difference is the depth.
     """
     if params.lam_at <= 0:
         return 1.0

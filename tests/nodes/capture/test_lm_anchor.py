@@ -61,6 +61,8 @@ def test_the_smoothness_weighs_in_proportion_to_the_tracking_error_within_its_ra
     assert smoothness_share(0.01, params) == pytest.approx(0.25)
     assert smoothness_share(10.0, params) == pytest.approx(5.0)
     assert smoothness_share(0.01, LMParams(lam_at=0)) == 1.0
+    with pytest.raises(ValueError, match="lam_range"):
+        LMParams(lam_range=(2.0, 1.0))
 
 
 def _bump_error(scene, params: LMParams) -> float:
