@@ -272,7 +272,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
 
     shading = params.shading if params.photometric else "none"
     anchor_scale, width, slack, radius, noise, error, lam = 0.0, 1.0, 0.0, 1.0, None, None, params.lam
-    if anchor is not None and params.anchor_weight > 0:
+    anchored = anchor is not None and params.anchor_weight > 0
+    if anchored:
         anchor = np.asarray(anchor, np.float64)
         radius = rms_radius(anchor)
         width, slack = params.anchor_width * radius, params.anchor_slack * radius
@@ -294,7 +295,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         x = x_prev + limit_step(x_prev, x - x_prev, triangles, areas, ratio)
         sampled = None
     x = x.copy()
-    weigh_anchor = anchor_scale < 0 and params.anchor_full_at > 0
+    weigh_anchor = anchored and params.anchor_full_at > 0
     weigh_smoothness = params.lam > 0 and params.lam_at > 0
     measure = term.per_pixel and (weigh_anchor or weigh_smoothness)
     if (robust_data or measure) and sampled is None:
@@ -303,7 +304,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     if robust_data:
         occlusion = (params.occlusion, residual_scale([s.residual for s in sampled]))
     if measure:
-        if anchor_scale >= 0:
+        if not anchored:  # the feature vertices give the scale the anchor points would
             radius = rms_radius(x[model.mesh.feature_index])
         noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
     cost, grad, bands, seen = evaluate(x, sampled=sampled)
