@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from nodeflow_capture.asm.shape_model import rms_radius
+from nodeflow_capture.geometry import rms_radius
 
 
 @dataclass(frozen=True)

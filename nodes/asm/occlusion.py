@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from nodeflow_capture.asm.regression import ridge_fit
-from nodeflow_capture.asm.shape_model import rms_radius
+from nodeflow_capture.geometry import rms_radius
 
 
 def occluder_mask(rng: np.random.Generator, side: int, points: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from nodeflow_capture.geometry import rms_radius
 
 
 @dataclass(frozen=True)
@@ -52,11 +53,6 @@ def align_similarity(source: np.ndarray, target: np.ndarray, weights: np.ndarray
     scale, angle = float(np.hypot(a_re, a_im)), float(np.arctan2(a_im, a_re))
     rotated = np.array([a_re * cs[0] - a_im * cs[1], a_im * cs[0] + a_re * cs[1]])
     return Similarity(scale, angle, ct - rotated)
-
-
-def rms_radius(shape: np.ndarray) -> float:
-    """Root-mean-square distance of the points (N, 2) from their centroid, px."""
-    return float(np.sqrt(np.mean(np.sum((shape - shape.mean(axis=0)) ** 2, axis=1))))
 
 
 def procrustes(shapes: np.ndarray, reference_radius: float,

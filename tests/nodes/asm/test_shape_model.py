@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from nodeflow_capture.asm.dataset import find_faces, split
-from nodeflow_capture.asm.shape_model import ShapeModel, Similarity, align_similarity, procrustes, rms_radius
+from nodeflow_capture.asm.shape_model import ShapeModel, Similarity, align_similarity, procrustes
+from nodeflow_capture.geometry import rms_radius
 
 
 def _shapes(rng, n=200, points=20, modes=3):
