@@ -18,7 +18,11 @@ Data term (``data_term``):
 frame at every iteration (two cameras, exposure drift): with ``shading:
 planar`` (the default) each is a plane over the face, so a light moving over
 it is matched too (3D clip with a moving light: visible vertices 0.97 / 6.3
-px median / p95 with one gain and bias, 0.39 / 2.96 with planes). The reference
+px median / p95 with one gain and bias, 0.39 / 2.96 with planes); where the
+previous frame found pixels covered, its gain and bias stand in for them
+(``shading_inertia``), so a hand coming in does not bend the planes towards
+itself (3D hand clip, seeds 0 / 1 / 2: visible vertices 3.39 / 3.65 / 3.42 →
+2.46 / 2.89 / 2.53 px p95). The reference
 (``reference``) is the previous frame (the paper), the frame on which the
 mesh was built (no drift), or both. The Jacobian of a pixel's value with
 respect to vertex ``k`` is ``∇I_t(f(p)) β_k(p)``; normal equations are
@@ -114,6 +118,11 @@ class LMMeshTracker(Node):
         self._first: Reference | None = None
         self._keyframes: KeyframeSet | None = None
         self._before_prev: np.ndarray | None = None
+        self._shading: list[tuple[Reference, np.ndarray | None]] = []
+
+    def _shading_prior(self, refs: list[Reference]) -> list[np.ndarray | None]:
+        """Per reference, its gain and bias coefficients on the previous frame (None: not used there)."""
+        return [next((c for r, c in self._shading if r is ref), None) for ref in refs]
 
     def _trustworthy(self, x: np.ndarray, anchor: np.ndarray, seen: np.ndarray | None) -> bool:
         """Whether the mesh may become a keyframe: on the landmark estimate and uncovered."""
@@ -137,6 +146,7 @@ class LMMeshTracker(Node):
                 self._keyframes = KeyframeSet(p.keyframes, p.keyframe_spacing)
                 self._keyframes.offer(lambda: self._first, mesh.vertices[mesh.feature_index])
             self._before_prev = None
+            self._shading = []
             out: dict[str, Any] = {"vertices": mesh.vertices.copy(), "residual": 0.0}
             if p.occlusion > 0:
                 out["visibility"] = np.ones(mesh.n_vertices, np.float32)
@@ -165,9 +175,10 @@ class LMMeshTracker(Node):
         if anchor_confidence is not None and len(anchor_confidence) == len(mesh.feature_index):
             trust = np.asarray(anchor_confidence, np.float64)
             weights = trust if weights is None else weights * trust
-        x, cost, seen = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights, prior,
-                                    self._term, self._smoothness)
+        x, cost, seen, shading = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights,
+                                             prior, self._term, self._smoothness, self._shading_prior(refs))
         self._before_prev = x_prev
+        self._shading = list(zip(refs, shading, strict=True))
         if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):
             self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,
                                                          p.min_gradient, p.max_pixels), x[mesh.feature_index])

@@ -64,6 +64,10 @@ class LMParams(BaseModel):
     shading: Literal["global", "planar"] = Field("planar", description="with photometric: one gain and "
                                                  "bias per frame, or each a plane over the face (a light "
                                                  "moving over it)")
+    shading_inertia: float = Field(1.0, ge=0, description="with photometric and occlusion: the previous "
+                                   "frame's gain and bias stand in for the pixels it found covered, this "
+                                   "many times their weight in the fit (a hand coming in does not bend "
+                                   "them; 0: each frame's fit on its own)")
     eps: float = Field(0.05, gt=0, description="smoothing of the norm in eq. 4, px")
     pixel_step: int = Field(2, ge=1, le=8, description="use every n-th reference pixel in x and y")
     max_pixels: int = Field(15000, ge=0, description="most reference pixels: a larger face is sampled "
@@ -206,12 +210,16 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
                 x_prev: np.ndarray, params: LMParams,
                 anchor: np.ndarray | None = None, anchor_weights: np.ndarray | None = None,
                 prior: np.ndarray | None = None, term: DataTerm | None = None,
-                smoothness: tuple[Callable, float] | None = None
-                ) -> tuple[np.ndarray, float, np.ndarray | None]:
+                smoothness: tuple[Callable, float] | None = None,
+                shading_prior: list[np.ndarray | None] | None = None
+                ) -> tuple[np.ndarray, float, np.ndarray | None, list[np.ndarray | None]]:
     """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``, folding no triangle.
 
     Returns (positions, final cost, per-triangle visibility (F,) in [0, 1]
-    or None without occlusion handling). Starting from the candidate of lowest
+    or None without occlusion handling, each reference's gain and bias
+    coefficients at the positions — ``Sampled.shading``, what the next frame's
+    ``shading_prior`` is: the fit is drawn towards them by ``shading_inertia``).
+    Starting from the candidate of lowest
     photometric cost (a residual evaluation each, no derivatives) keeps a bad
     initial guess — a feature point that jumped — from leading LM into a
     wrong local minimum. ``anchor`` (H, 2), an independent landmark estimate
@@ -222,7 +230,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     :func:`smoothness_share` (both from the :func:`tracking_error` at the
     start, per-pixel data terms; ``lam`` alone otherwise); ``prior`` (F,), the
     triangles' visibility on the previous frame, keeps covered pixels out of
-    the gain and bias fit. ``term`` and ``smoothness`` (the bound form and its
+    the gain and bias fit, and ``shading_prior`` (per reference, its gain and bias coefficients on
+    the previous frame, or None) draws this frame's. ``term`` and ``smoothness`` (the bound form and its
     trace, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
     once by the caller; by default looked up from ``params``. Every
     step is limited (:func:`~nodeflow_capture.capture.folds.limit_step`) so that no
@@ -236,11 +245,15 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     term = DATA_TERMS[params.data_term] if term is None else term
     smooth, trace = model.smoothness(params.smoothness) if smoothness is None else smoothness
 
+    def sample(pos: np.ndarray) -> list:
+        return sample_residuals(refs, stack, pos, shading, prior, shading_prior, params.shading_inertia)
+
     def evaluate(pos: np.ndarray, derivatives: bool = True, sampled: list | None = None
-                 ) -> tuple[float, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
-        """Cost, gradient, Hessian bands and visibility at ``pos``; without ``derivatives`` (the last
-        candidate, whose cost alone decides) the gradient and bands are None when the data term
-        gives its trace without them; ``sampled``: the frame's samples there, when known."""
+                 ) -> tuple[float, np.ndarray | None, np.ndarray | None, np.ndarray | None, list]:
+        """Cost, gradient, Hessian bands, visibility and samples at ``pos``; without ``derivatives``
+        (the last candidate, whose cost alone decides) the gradient and bands are None when the
+        data term gives its trace without them; ``sampled``: the frame's samples there, when known."""
+        sampled = sample(pos) if sampled is None else sampled
         cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, shading,
                                               params.robust, occlusion, prior, derivatives, sampled)
         if grad is None:
@@ -268,7 +281,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             if bands is not None:
                 grad = grad + anchor_scale * ag
                 bands[u, model.rank] += anchor_scale * adiag
-        return cost, grad, bands, seen
+        return cost, grad, bands, seen, sampled
 
     shading = params.shading if params.photometric else "none"
     anchor_scale, width, slack, radius, noise, error, lam = 0.0, 1.0, 0.0, 1.0, None, None, params.lam
@@ -284,7 +297,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     robust_data = params.occlusion > 0 and term.occlusion
     sampled = None
     if len(candidates) > 1 or robust_data:
-        each = [sample_residuals(refs, stack, c, shading, prior) for c in candidates]
+        each = [sample(c) for c in candidates]
         best = int(np.argmin([data_cost(refs, [s.residual for s in e], term) for e in each])
                    ) if len(candidates) > 1 else 0
         x, sampled = candidates[best], each[best]
@@ -299,7 +312,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     weigh_smoothness = params.lam > 0 and params.lam_at > 0
     measure = term.per_pixel and (weigh_anchor or weigh_smoothness)
     if (robust_data or measure) and sampled is None:
-        sampled = sample_residuals(refs, stack, x, shading, prior)
+        sampled = sample(x)
     occlusion = None
     if robust_data:
         occlusion = (params.occlusion, residual_scale([s.residual for s in sampled]))
@@ -307,7 +320,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if not anchored:  # the feature vertices give the scale the anchor points would
             radius = rms_radius(x[model.mesh.feature_index])
         noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
-    cost, grad, bands, seen = evaluate(x, sampled=sampled)
+    cost, grad, bands, seen, sampled = evaluate(x, sampled=sampled)
     mu = 1e-3
     for iteration in range(params.iterations):
         diag = bands[u]
@@ -318,12 +331,12 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if params.fold_free:
             step = limit_step(x, step, triangles, areas, ratio)
         candidate = x + step
-        new_cost, new_grad, new_bands, new_seen = evaluate(candidate, iteration < params.iterations - 1)
-        if new_cost < cost:
-            x, cost, grad, bands, seen = candidate, new_cost, new_grad, new_bands, new_seen
+        tried = evaluate(candidate, iteration < params.iterations - 1)
+        if tried[0] < cost:
+            x, (cost, grad, bands, seen, sampled) = candidate, tried
             mu = max(mu * 0.3, 1e-7)
             if np.abs(step).max() < params.tolerance:
                 break
         else:
             mu *= 6.0
-    return x, cost, seen
+    return x, cost, seen, [done.shading for done in sampled]

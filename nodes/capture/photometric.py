@@ -169,67 +169,111 @@ def robust_scale(r: np.ndarray) -> float:
     return float(np.partition(a, k)[k]) / 0.3186 + 1e-6 if len(a) else 1.0
 
 
-def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
-    """Weighted least-squares gain and bias taking ``value`` closest to ``intensity`` (N,)."""
+def _ridge_solve(normal: np.ndarray, rhs: np.ndarray, previous: np.ndarray | None,
+                 inertia: float) -> np.ndarray:
+    """Solve ``normal · c = rhs``, with ``previous`` (the last frame's ``c``) as a prior weighing
+    ``inertia`` times the data's own information on each coefficient (its normal matrix's diagonal)."""
+    if previous is not None and inertia > 0:
+        prior = inertia * np.diag(normal)
+        normal = normal + np.diag(prior)
+        rhs = rhs + prior * previous
+    return np.linalg.solve(normal, rhs)
+
+
+def _gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray,
+               previous: np.ndarray | None = None, inertia: float = 0.0) -> np.ndarray:
+    """(2,) weighted least-squares [gain, bias] taking ``value`` closest to ``intensity`` (N,),
+    drawn towards ``previous`` (:func:`_ridge_solve`). Without weight: [1, 0]; on a flat ``value``:
+    gain 1 and the mean difference."""
     total = float(weights.sum())
     if total <= 1e-9:
-        return 1.0, 0.0
+        return np.array([1.0, 0.0])
     vm, im = float(weights @ value) / total, float(weights @ intensity) / total
-    var = float(weights @ (value - vm) ** 2) / total
-    gain = float(weights @ ((value - vm) * (intensity - im))) / total / var if var > 1e-9 else 1.0
-    return gain, im - gain * vm
+    if not float(weights @ (value - vm) ** 2) / total > 1e-9:
+        return np.array([1.0, im - vm])
+    wv = weights * value
+    normal = np.array([[float(wv @ value), total * vm], [total * vm, total]])
+    return _ridge_solve(normal, np.array([float(wv @ intensity), total * im]), previous, inertia)
 
 
 def _planar_gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndarray,
-                      basis: np.ndarray, products: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per pixel (N,), gain and bias that are each a plane over the face (weighted least squares).
+                      products: np.ndarray, basis: np.ndarray, previous: np.ndarray | None = None,
+                      inertia: float = 0.0) -> np.ndarray:
+    """(6,) coefficients of a gain and a bias that are each a plane over the face (weighted least
+    squares), drawn towards ``previous`` (:func:`_ridge_solve`).
 
     ``basis`` (N, 3) is ``[1, u, v]`` and ``products`` (M, 6) its pairwise
     products on every :data:`SHADING_STEP`-th row (:func:`shading_basis`): the
     six parameters are fitted on those M pixels by 6x6 normal equations from
-    two matrix products.
+    two matrix products. The gain per pixel is ``basis @ c[:3]``, the bias
+    ``basis @ c[3:]``; without information, gain 1 and bias 0.
     """
+    flat = np.array([1.0, 0, 0, 0, 0, 0])
     if float(weights.sum()) <= 1e-9:
-        return np.ones(len(value)), np.zeros(len(value))
+        return flat
     w, v, i = (a[::SHADING_STEP] for a in (weights, value, intensity))
     wv = w * v
     sums = products.T @ np.stack([wv * v, wv, w], axis=1)  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
     normal = sums[_NORMAL_PAIR, _NORMAL_MOMENT]  # [[Σ w v² bbᵀ, Σ w v bbᵀ], [Σ w v bbᵀ, Σ w bbᵀ]]
     eigen = np.linalg.eigvalsh(normal)  # ascending; the condition number is their ratio
     if not eigen[0] > 1e-12 * eigen[-1]:
-        return np.ones(len(value)), np.zeros(len(value))
+        return flat
     rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
-    coef = np.linalg.solve(normal, rhs)
-    return basis @ coef[:3], basis @ coef[3:]
+    return _ridge_solve(normal, rhs, previous, inertia)
 
 
-def _photometric_residual(ref: Reference, s: np.ndarray, shading: str,
-                          prior: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | float]:
-    """Residual I_r − (gain·I + bias) per pixel (N,), and the gain (per pixel (N,), or 1.0).
+def apply_shading(ref: Reference, value: np.ndarray, coefficients: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray | float]:
+    """(N,) ``gain·value + bias`` and the gain (per pixel (N,), or a float for one pair) of
+    coefficients from :func:`_gain_bias` (2,) or :func:`_planar_gain_bias` (6,)."""
+    if len(coefficients) == 2:
+        return coefficients[0] * value + coefficients[1], float(coefficients[0])
+    gain = ref.shading_basis @ coefficients[:3]
+    return gain * value + ref.shading_basis @ coefficients[3:], gain
+
+
+def _photometric_residual(ref: Reference, s: np.ndarray, shading: str, prior: np.ndarray | None = None,
+                          previous: np.ndarray | None = None, inertia: float = 0.0
+                          ) -> tuple[np.ndarray, np.ndarray | float, np.ndarray | None]:
+    """Residual I_r − (gain·I + bias) per pixel (N,), the gain (per pixel (N,), or 1.0) and the
+    shading's coefficients ((2,) or (6,), None without shading).
 
     ``shading``: ``none`` (no gain and bias), ``global`` (one pair per frame)
     or ``planar`` (a pair that is a linear function of the pixel's position on
     the face: a light moving over it, a shadow's edge). The gain and bias are fitted
-    robustly: one pair weighted by ``prior`` (F,), the triangles' visibility
-    on the previous frame (an occluder there does not take part), then the
+    robustly: a first residual from ``previous`` (the coefficients of this
+    reference on the previous frame) or, without them, from one pair weighted by
+    ``prior`` (F,), the triangles' visibility on the previous frame; then the
     model's with pixels of large residual after it weighed down (a Cauchy
-    weight at 2.5 robust standard deviations), so a hand over a large part of
-    the face does not bend them — a plane fitted first would lean towards a
-    hand coming in, and the hand's triangles would match.
+    weight at 2.5 robust standard deviations), drawn towards ``previous``
+    (:func:`_ridge_solve`): the previous frame's coefficients stand in for the
+    pixels it found covered (visibility below 0.5), weighing ``inertia`` times
+    their share over the clear pixels' share of the frame's own information. A
+    hand coming in would have the planes lean towards it — its triangles would
+    match, the face's residuals grow and the occlusion weights (their robust
+    scale) lose the hand; on a clear face the fit is the frame's own, so a
+    gain that changes from frame to frame is followed without lag.
     """
     value = s[:, 0]
     if shading == "none" or len(value) <= 6:
-        return ref.intensity - value, 1.0
+        return ref.intensity - value, 1.0, None
     weights = np.ones(len(value)) if prior is None else np.asarray(prior, np.float64)[ref.table.triangle]
-    gain, bias = _gain_bias(value, ref.intensity, weights)
-    r = ref.intensity - (gain * value + bias)
+    if prior is not None and previous is not None:
+        covered = float(np.mean(weights < 0.5))
+        inertia *= covered / max(1.0 - covered, 1e-3)
+    else:
+        inertia = 0.0
+    first = _gain_bias(value, ref.intensity, weights) if previous is None else previous
+    r = ref.intensity - apply_shading(ref, value, first)[0]
     scale = robust_scale(r)
     robust = weights / (1.0 + (r / (2.5 * scale)) ** 2)
     if shading == "planar":
-        gain, bias = _planar_gain_bias(value, ref.intensity, robust, ref.shading_basis, ref.shading_products)
+        coefficients = _planar_gain_bias(value, ref.intensity, robust, ref.shading_products,
+                                         ref.shading_basis, previous, inertia)
     else:
-        gain, bias = _gain_bias(value, ref.intensity, robust)
-    return ref.intensity - (gain * value + bias), gain
+        coefficients = _gain_bias(value, ref.intensity, robust, previous, inertia)
+    shaded, gain = apply_shading(ref, value, coefficients)
+    return ref.intensity - shaded, gain, coefficients
 
 
 def _pixel_cost(ref: Reference, r: np.ndarray) -> float:
@@ -321,22 +365,30 @@ class Sampled:
     residual : ndarray, (N,) float64
         I_r − (gain·I + bias).
     gain : ndarray, (N,) float64, or float
-        The gain per pixel (planar shading) or 1.0.
+        The gain per pixel (planar shading), one gain (global) or 1.0 (none).
+    shading : ndarray, (6,) or (2,) float64, or None
+        The gain and bias's coefficients (planar: the gain's plane, then the
+        bias's; global: gain, bias); None without shading.
     """
 
     samples: np.ndarray
     residual: np.ndarray
     gain: np.ndarray | float
+    shading: np.ndarray | None = None
 
 
 def sample_residuals(refs: list[Reference], stack: FrameStack, x: np.ndarray, shading: str,
-                     prior: np.ndarray | None = None) -> list[Sampled]:
+                     prior: np.ndarray | None = None, previous: list[np.ndarray | None] | None = None,
+                     inertia: float = 0.0) -> list[Sampled]:
     """Per reference, the samples and residuals at (V, 2) positions (what :func:`data_terms` starts
-    from: a start's evaluation is reused there)."""
+    from: a start's evaluation is reused there). ``previous``: per reference, its shading
+    coefficients on the previous frame (``Sampled.shading``) or None; with ``inertia`` > 0 this
+    frame's are drawn towards them (:func:`_photometric_residual`)."""
     out = []
-    for ref in refs:
+    for k, ref in enumerate(refs):
         s = stack.sample(ref.table.warp(x)).astype(np.float64)
-        out.append(Sampled(s, *_photometric_residual(ref, s, shading, prior)))
+        last = None if previous is None else previous[k]
+        out.append(Sampled(s, *_photometric_residual(ref, s, shading, prior, last, inertia)))
     return out
 
 

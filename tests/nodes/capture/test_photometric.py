@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from nodeflow_capture.capture.mesh_model import MeshModel
 from nodeflow_capture.capture.photometric import (
@@ -88,3 +89,47 @@ def test_a_light_across_the_face_is_matched_by_the_planar_shading():
     plain = cost(frame_stack(Frame(1, 1 / 30, image)), "global")
     planar, single = cost(stack, "planar"), cost(stack, "global")
     assert single > 20 * max(plain, 1.0) and planar < 0.1 * single
+
+
+def _hand_over_the_left(share: float, gain: float = 1.0):
+    """The astronaut (times ``gain``, noise 2 gray levels) with a textured hand over the left
+    ``share`` of the face; the reference, the positions, the frame stack and the hand's triangles."""
+    image, _ = load_face("astronaut", None)
+    ref = make_reference(Frame(0, 0.0, image), MESH.vertices, MESH.triangles, step=2)
+    x = MESH.vertices.astype(np.float64)
+    lo, hi = x.min(axis=0), x.max(axis=0)
+    cut = lo[0] + share * (hi[0] - lo[0])
+    rng = np.random.default_rng(0)
+    frame = image.astype(np.float64) * gain + rng.normal(0, 2.0, image.shape)
+    texture = cv2.GaussianBlur(rng.normal(0, 1, image.shape[:2]).astype(np.float32), (0, 0), 2.0)
+    left = np.arange(image.shape[1]) < cut
+    frame[:, left] = (140.0 + 14.0 * texture / texture.std())[:, left, None]
+    stack = frame_stack(Frame(1, 1 / 30, np.clip(frame, 0, 255).astype(np.uint8)))
+    hand = MESH.vertices[MESH.triangles].mean(axis=1)[:, 0] < cut
+    return ref, x, stack, hand
+
+
+def test_the_previous_frame_s_shading_stands_in_for_the_pixels_it_found_covered():
+    """A hand over 45 % of the face that the previous frame marked (visibility 0.1 there): with the
+    previous frame's gain and bias weighing for the covered pixels the planes stay where they were;
+    on their own they lean towards the hand; a previous frame that saw no hand lets them lean most."""
+    ref, x, stack, hand = _hand_over_the_left(0.45)
+    prior = np.where(hand, 0.1, 1.0)
+    same = [np.array([1.0, 0, 0, 0, 0, 0])]
+    held = sample_residuals([ref], stack, x, "planar", prior, same, inertia=1.0)[0].shading
+    alone = sample_residuals([ref], stack, x, "planar", prior, same, inertia=0.0)[0].shading
+    unwarned = sample_residuals([ref], stack, x, "planar", np.ones(len(hand)), same, inertia=1.0)[0].shading
+    lean = [float(np.abs(c[3:]).max()) for c in (held, alone, unwarned)]
+    assert lean[0] < 0.25 * lean[1] and lean[1] < lean[2]
+    assert abs(held[0] - 1.0) < 0.005
+
+
+def test_a_clear_face_s_gain_change_is_followed_at_once():
+    """No pixel covered on the previous frame: this frame's own fit, whatever the previous frame's."""
+    ref, x, stack, _ = _hand_over_the_left(0.0, gain=1.05)
+    previous = [np.array([1.0, 0, 0, 0, 0, 0])]
+    prior = np.ones(len(MESH.triangles))
+    shading = sample_residuals([ref], stack, x, "planar", prior, previous, inertia=1.0)[0].shading
+    assert abs(shading[0] - 1 / 1.05) < 0.005
+    alone = sample_residuals([ref], stack, x, "planar", prior, previous, inertia=0.0)[0].shading
+    assert np.array_equal(shading, alone)
