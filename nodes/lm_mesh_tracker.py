@@ -22,7 +22,8 @@ px median / p95 with one gain and bias, 0.39 / 2.96 with planes); where the
 previous frame found pixels covered, its gain and bias stand in for them
 (``shading_inertia``), so a hand coming in does not bend the planes towards
 itself (3D hand clip, seeds 0 / 1 / 2: visible vertices 3.39 / 3.65 / 3.42 →
-2.46 / 2.89 / 2.53 px p95). The reference
+2.46 / 2.89 / 2.53 px p95 at the occlusion width 2, 2.09 / 2.40 / 2.20 at
+1.5, the default). The reference
 (``reference``) is the previous frame (the paper), the frame on which the
 mesh was built (no drift), or both. The Jacobian of a pixel's value with
 respect to vertex ``k`` is ``∇I_t(f(p)) β_k(p)``; normal equations are

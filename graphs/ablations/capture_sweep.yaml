@@ -1,7 +1,7 @@
 # The ablations of the monocular capture: on synthetic clips with exact ground
 # truth (120 frames, 640x480, face 250 px tall, true first-frame points; one with
-# a hand crossing the face) and on the real clips, scored against the reference
-# trackers' landmarks (graphs/ablations/real.yaml; skipped without the shared data):
+# a hand crossing the face, the 3D one with three hand textures) and on the real
+# clips, scored against the reference trackers' landmarks (graphs/ablations/real.yaml; skipped without the shared data):
 #   nodeflow ablate graphs/ablations/capture_sweep.yaml -o runs/ablate/capture [--executor dask]
 # Batch mode: variants that differ only downstream (λ, data term, ...) reuse the
 # cached clip, feature tracks and Laplacian guess. Variants that swap the capture
@@ -24,6 +24,8 @@ clips:
   astronaut, a hand over the face: {inputs: {occluder: true}, kind: 2D synthetic}
   "3D: head turns to ±30° yaw, ±15° pitch": {graph: synthetic3d.yaml, kind: 3D synthetic}
   "3D: a hand over the mouth and a cheek": {graph: synthetic3d.yaml, kind: 3D synthetic, inputs: {occluder: true}}
+  "3D: the hand, hand texture 1": {graph: synthetic3d.yaml, kind: 3D synthetic, inputs: {occluder: true, seed: 1}}
+  "3D: the hand, hand texture 2": {graph: synthetic3d.yaml, kind: 3D synthetic, inputs: {occluder: true, seed: 2}}
   "3D: a moving light, a 20 % gain ramp": {graph: synthetic3d.yaml, kind: 3D synthetic, inputs: {light: true}}
   "3D: 176x144, JPEG quality 30":
     graph: synthetic3d.yaml
@@ -59,10 +61,12 @@ variants:
   "landmark anchor's contour at full confidence": {set: [capture/anchor.contour_confidence=1]}
   "landmark anchor's contour kept to 15° of head turn": {set: [capture/anchor.turn_scale=0.15]}
   "no occlusion handling (least squares)": {set: [capture/lm.occlusion=0]}
-  "LM occlusion width": {grid: {capture/lm.occlusion: [1.5, 3]}}
+  "LM occlusion width": {grid: {capture/lm.occlusion: [1, 2]}}
   "no fold constraint": {set: [capture/lm.fold_free=false]}
   "LM reference: keyframes": {set: [capture/lm.reference=keyframes]}
   "LM shading: one gain and bias per frame": {set: [capture/lm.shading=global]}
+  "LM shading: each frame's fit on its own (the previous frame's does not stand in for covered pixels)":
+    set: [capture/lm.shading_inertia=0]
   "LM data: triangle sum (the paper)": {set: [capture/lm.data_term=triangle_sum]}
   "LM data: normalised": {set: [capture/lm.data_term=normalised]}
   "LM smoothness: umbrella on frame motion, λ = 10": {set: [capture/lm.smoothness=vector, capture/lm.lam=10]}

@@ -17,12 +17,13 @@ inputs:
   height: {default: 480, description: "frame height, px"}
   focal: {default: 800, description: "focal length, px"}
   jpeg_quality: {default: null, description: "JPEG-compress every frame (quality 5-100)"}
+  seed: {default: 0, description: "the hand's texture and the image noise"}
 nodes:
   src:
     type: SyntheticFace3D
     params: {frames: "${frames}", model: "${model}", yaw_deg: "${yaw_deg}", pitch_deg: "${pitch_deg}",
              occluder: "${occluder}", light: "${light}", width: "${width}", height: "${height}",
-             focal: "${focal}", jpeg_quality: "${jpeg_quality}"}
+             focal: "${focal}", jpeg_quality: "${jpeg_quality}", seed: "${seed}"}
   init:
     type: MarkupSelect
     inputs: {landmarks: src.first_landmarks}

@@ -91,7 +91,7 @@ class LMParams(BaseModel):
                             "shrinks below min_area_ratio of its reference area (false: the paper's LM)")
     min_area_ratio: float = Field(0.02, ge=0, lt=1, description="smallest share of its reference area a "
                                   "triangle may shrink to (fold_free)")
-    occlusion: float = Field(2.0, ge=0, description="per-triangle Cauchy width, in robust std of the "
+    occlusion: float = Field(1.5, ge=0, description="per-triangle Cauchy width, in robust std of the "
                              "residual: triangles that do not match (a hand, hair) weigh little and their "
                              "vertices follow the smoothness (per_pixel data term; 0: least squares)")
     robust: float = Field(0.0, ge=0, description="Huber threshold in robust std of the residual "
