@@ -47,7 +47,14 @@ penalised too (``boundary_shape``): frame-to-frame smoothness alone never
 undoes a distortion, and a jaw dragged by a hand or a head turn came back
 slowly if at all (3D hand clip: the covered vertices' p95 10 frames after
 the hand left 3.8 px with it, 4.1 without; head turn visible vertices
-0.30 / 2.48 px against 0.34 / 2.73). ``lam`` is relative: the
+0.30 / 2.48 px against 0.34 / 2.73). A head turn is no affine motion of
+the face (the nose moves against the cheeks: parallax); with ``parallax`` >
+0 (a variant, 0 by default) the harmonic smoothness leaves that share of
+it free once the tracked motion shows the face's depth
+(:mod:`nodeflow_capture.capture.parallax`): on the 3D clips the nose follows
+(head turn visible vertices 0.17 / 1.04 → 0.15 / 0.74 px median / p95, the
+hand 2.09 → 1.85 px p95), on carphone the NME rises 3.79 → 3.89 %, so it is
+not the default (docs/accuracy.md). ``lam`` is relative: the
 smoothness Hessian is scaled so that ``lam = 1`` weighs it like the data
 term's mean curvature.
 
@@ -72,9 +79,11 @@ from typing import Any
 import numpy as np
 from nodeflow_capture.capture.keyframes import KeyframeSet
 from nodeflow_capture.capture.lm import LMParams, track_frame
-from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.mesh_model import MeshModel, boundary_vertices
+from nodeflow_capture.capture.parallax import ParallaxDepth
 from nodeflow_capture.capture.photometric import DATA_TERMS, Reference, make_reference
 from nodeflow_capture.geometry import median_distance, rms_radius
+from nodeflow_capture.markup import load_markup
 from nodeflow_capture.types import CONFIDENCE, FRAME, MESH, POINTS, VERTICES, Frame, Mesh
 
 from nodeflow.node import Node
@@ -116,10 +125,20 @@ class LMMeshTracker(Node):
 
     def reset(self) -> None:
         self._model: MeshModel | None = None
+        self._depth: ParallaxDepth | None = None
         self._first: Reference | None = None
         self._keyframes: KeyframeSet | None = None
         self._before_prev: np.ndarray | None = None
         self._shading: list[tuple[Reference, np.ndarray | None]] = []
+
+    def _parallax_depth(self, mesh: Mesh) -> ParallaxDepth | None:
+        """The depth estimate of a new mesh (``parallax``; the harmonic smoothness, the markup's nose)."""
+        p = self.params
+        groups = np.array(load_markup(p.markup).group_of_points())
+        if p.parallax <= 0 or p.smoothness != "harmonic" or len(groups) != len(mesh.feature_index):
+            return None
+        nose = mesh.feature_index[groups == "nose"]
+        return ParallaxDepth(mesh.vertices, nose, boundary_vertices(mesh.triangles)) if len(nose) else None
 
     def _shading_prior(self, refs: list[Reference]) -> list[np.ndarray | None]:
         """Per reference, its gain and bias coefficients on the previous frame (None: not used there)."""
@@ -141,6 +160,7 @@ class LMMeshTracker(Node):
                 or len(prev_vertices) != mesh.n_vertices:
             self._model = MeshModel(mesh, p.boundary_shape)
             self._smoothness = self._model.smoothness(p.smoothness)
+            self._depth = self._parallax_depth(mesh)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step,
                                          p.min_gradient, p.max_pixels)
             if p.reference == "keyframes":
@@ -180,6 +200,9 @@ class LMMeshTracker(Node):
                                              prior, self._term, self._smoothness, self._shading_prior(refs))
         self._before_prev = x_prev
         self._shading = list(zip(refs, shading, strict=True))
+        if self._depth is not None:
+            self._model.set_parallax(self._depth.add(x), p.parallax)
+            self._smoothness = self._model.smoothness(p.smoothness)
         if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):
             self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,
                                                          p.min_gradient, p.max_pixels), x[mesh.feature_index])

@@ -57,6 +57,12 @@ class LMParams(BaseModel):
     boundary_shape: float = Field(1.0, ge=0, description="harmonic: weight of the boundary vertices' "
                                   "deformation from their neighbours' affine motion (0: the boundary "
                                   "is only kept smooth from frame to frame)")
+    parallax: float = Field(0.0, ge=0, le=1, description="harmonic: share of a head turn's parallax (each "
+                            "vertex's move by its depth, nose before cheeks; the depth estimated from the "
+                            "tracked motion, nodeflow_capture.capture.parallax) the smoothness leaves free "
+                            "once the estimate is a head's relief (0: only affine motion is free)")
+    markup: str = Field("capture44", description="markup of the mesh's feature points (parallax: its 'nose' "
+                        "group)")
     iterations: int = Field(2, ge=1, le=100, description="most LM iterations per frame")
     initial_guess: Literal["laplacian", "previous_velocity", "zero"] = Field(
         "laplacian", description="start from the Laplacian guess, constant velocity, or no motion")
@@ -210,7 +216,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
                 x_prev: np.ndarray, params: LMParams,
                 anchor: np.ndarray | None = None, anchor_weights: np.ndarray | None = None,
                 prior: np.ndarray | None = None, term: DataTerm | None = None,
-                smoothness: tuple[Callable, float] | None = None,
+                smoothness: tuple[Callable, float, np.ndarray | None] | None = None,
                 shading_prior: list[np.ndarray | None] | None = None
                 ) -> tuple[np.ndarray, float, np.ndarray | None, list[np.ndarray | None]]:
     """Refine (V, 2) positions by Levenberg–Marquardt from the best of ``starts``, folding no triangle.
@@ -231,8 +237,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     start, per-pixel data terms; ``lam`` alone otherwise); ``prior`` (F,), the
     triangles' visibility on the previous frame, keeps covered pixels out of
     the gain and bias fit, and ``shading_prior`` (per reference, its gain and bias coefficients on
-    the previous frame, or None) draws this frame's. ``term`` and ``smoothness`` (the bound form and its
-    trace, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
+    the previous frame, or None) draws this frame's. ``term`` and ``smoothness`` (the bound form, its
+    trace and its Hessian's low-rank part, :meth:`MeshModel.smoothness`) are the variant's functions, chosen
     once by the caller; by default looked up from ``params``. Every
     step is limited (:func:`~nodeflow_capture.capture.folds.limit_step`) so that no
     triangle shrinks below ``min_area_ratio`` of its reference area: a start
@@ -243,16 +249,18 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     u = model.bandwidth
 
     term = DATA_TERMS[params.data_term] if term is None else term
-    smooth, trace = model.smoothness(params.smoothness) if smoothness is None else smoothness
+    smooth, trace, downdate = model.smoothness(params.smoothness) if smoothness is None else smoothness
 
     def sample(pos: np.ndarray) -> list:
         return sample_residuals(refs, stack, pos, shading, prior, shading_prior, params.shading_inertia)
 
     def evaluate(pos: np.ndarray, derivatives: bool = True, sampled: list | None = None
-                 ) -> tuple[float, np.ndarray | None, np.ndarray | None, np.ndarray | None, list]:
-        """Cost, gradient, Hessian bands, visibility and samples at ``pos``; without ``derivatives``
-        (the last candidate, whose cost alone decides) the gradient and bands are None when the
-        data term gives its trace without them; ``sampled``: the frame's samples there, when known."""
+                 ) -> tuple[float, np.ndarray | None, np.ndarray | None, np.ndarray | None, np.ndarray | None,
+                            list]:
+        """Cost, gradient, Hessian bands, the Hessian's low-rank part less than its bands (None: none),
+        visibility and samples at ``pos``; without ``derivatives`` (the last candidate, whose cost
+        alone decides) the gradient and bands are None when the data term gives its trace without
+        them; ``sampled``: the frame's samples there, when known."""
         sampled = sample(pos) if sampled is None else sampled
         cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, shading,
                                               params.robust, occlusion, prior, derivatives, sampled)
@@ -265,6 +273,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if error is None and noise is not None:
             error = tracking_error(noise, curvature, radius, params)
             lam = params.lam * smoothness_share(error, params)
+        low = None
         if lam > 0:
             scale = lam * max(curvature, 1e-12) / trace
             sc, sg, sh = smooth(pos, x_prev, params.eps)
@@ -272,6 +281,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             if bands is not None:
                 grad = grad + scale * sg
                 bands += scale * sh  # bands are this evaluation's own array
+                if downdate is not None:
+                    low = np.sqrt(scale) * downdate
         if anchor_scale < 0:
             share = anchor_share(error, params) if error is not None else 1.0
             anchor_scale = params.anchor_weight * max(curvature, 1e-12) * share
@@ -281,7 +292,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
             if bands is not None:
                 grad = grad + anchor_scale * ag
                 bands[u, model.rank] += anchor_scale * adiag
-        return cost, grad, bands, seen, sampled
+        return cost, grad, bands, low, seen, sampled
 
     shading = params.shading if params.photometric else "none"
     anchor_scale, width, slack, radius, noise, error, lam = 0.0, 1.0, 0.0, 1.0, None, None, params.lam
@@ -320,20 +331,20 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if not anchored:  # the feature vertices give the scale the anchor points would
             radius = rms_radius(x[model.mesh.feature_index])
         noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
-    cost, grad, bands, seen, sampled = evaluate(x, sampled=sampled)
+    cost, grad, bands, low, seen, sampled = evaluate(x, sampled=sampled)
     mu = 1e-3
     for iteration in range(params.iterations):
         diag = bands[u]
         floor = 1e-9 * max(float(diag.max()), 1.0)
         damped = bands.copy()
         damped[u] = diag + mu * np.maximum(diag, floor) + floor
-        step = model.solve(damped, -grad).reshape(-1, 2)
+        step = model.solve(damped, -grad, low).reshape(-1, 2)
         if params.fold_free:
             step = limit_step(x, step, triangles, areas, ratio)
         candidate = x + step
         tried = evaluate(candidate, iteration < params.iterations - 1)
         if tried[0] < cost:
-            x, (cost, grad, bands, seen, sampled) = candidate, tried
+            x, (cost, grad, bands, low, seen, sampled) = candidate, tried
             mu = max(mu * 0.3, 1e-7)
             if np.abs(step).max() < params.tolerance:
                 break

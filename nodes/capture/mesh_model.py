@@ -20,7 +20,11 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 
 class MeshModel:
-    """What the tracker precomputes per mesh: dof indices, smoothness operator."""
+    """What the tracker precomputes per mesh: dof indices, smoothness operator.
+
+    The harmonic smoothness may leave a head turn's parallax free once a depth
+    per vertex is known (:meth:`set_parallax`; :mod:`nodeflow_capture.capture.parallax`).
+    """
 
     def __init__(self, mesh: Mesh, boundary_shape: float = 1.0):
         self.mesh = mesh
@@ -60,6 +64,7 @@ class MeshModel:
         self.harmonic_bands = self.to_bands(self.harmonic_h)
         self.harmonic_trace = float(self.harmonic_h.diagonal().mean())
         self.reference_areas = signed_areas(v, t)
+        self.set_parallax(None)
 
     def _harmonic_operators(self, v: np.ndarray, t: np.ndarray,
                             boundary_shape: float) -> tuple[sp.csr_matrix, sp.csr_matrix]:
@@ -87,6 +92,39 @@ class MeshModel:
         return (sp.kron(rows, sp.identity(2), format="csr"),
                 sp.kron(umbrella, sp.identity(2), format="csr"))
 
+    def set_parallax(self, depth: np.ndarray | None, share: float = 1.0) -> None:
+        """Leave ``share`` (0..1) of the parallax of a depth per vertex (V,) — any unit, only its shape
+        counts — free in the harmonic smoothness; None: none (:meth:`_parallax`)."""
+        self.parallax_basis, self.parallax_inverse, self.harmonic_downdate = self._parallax(depth, share)
+
+    def _parallax(self, depth: np.ndarray | None,
+                  share: float) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """The harmonic smoothness's parallax terms: ``U`` (n, 2), ``share · M⁻¹`` (2, 2) and ``D`` (n, 2).
+
+        A head turn moves vertex ``i`` by an affine map plus ``z_i w`` (its
+        depth times the turn's 2-vector, weak perspective).
+        The interior rows ``A`` see the affine part as zero; the parallax
+        columns ``Z`` (n, 2) they see as ``A Z``. The smoothness of a deformation
+        ``d`` becomes ``|A d|² − share · cᵀ M⁻¹ c`` with ``c = Uᵀ d``, ``U = AᵀA Z``,
+        ``M = Zᵀ AᵀA Z``: at ``share`` 1 the cost of ``d`` less its best
+        parallax ``Z w``, so a turn's nose costs nothing; its Hessian is the
+        bands less ``D Dᵀ`` (``D Dᵀ = share · U M⁻¹ Uᵀ``, rank 2), which
+        :meth:`solve` takes by the Woodbury identity. All None without a depth,
+        at ``share`` 0, or for a flat depth (no parallax to leave free).
+        """
+        if depth is None or share <= 0:
+            return None, None, None
+        z = np.asarray(depth, np.float64) - float(np.mean(depth))
+        columns = np.zeros((self.n, 2))
+        columns[0::2, 0], columns[1::2, 1] = z, z
+        basis = self.interior_h @ columns
+        normal = columns.T @ basis
+        eigen, vectors = np.linalg.eigh(normal)
+        if not eigen[0] > 1e-9 * max(float(eigen[-1]), 1e-300):
+            return None, None, None
+        inverse_sqrt = (vectors / np.sqrt(eigen)) @ vectors.T
+        return basis, share * (inverse_sqrt @ inverse_sqrt), np.sqrt(share) * (basis @ inverse_sqrt)
+
     def _band_slots(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Which (row, col) entries lie in the upper band, and their flat index in the band array."""
         i, j = self.rank[rows], self.rank[cols]
@@ -106,36 +144,49 @@ class MeshModel:
         flat = np.bincount(slots, weights=coo.data[upper], minlength=(self.bandwidth + 1) * self.n)
         return flat.reshape(self.bandwidth + 1, self.n)
 
-    def solve(self, bands: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-        """Solve the SPD system in band storage for ``rhs`` in natural order (banded Cholesky).
+    def solve(self, bands: np.ndarray, rhs: np.ndarray, downdate: np.ndarray | None = None) -> np.ndarray:
+        """Solve the SPD system ``(K − D Dᵀ) x = rhs``, ``K`` in band storage, ``rhs`` (n,) and the
+        optional ``downdate`` ``D`` (n, k) in natural order (banded Cholesky; Woodbury for ``D``).
 
         In single precision (twice as fast; an LM step needs a few digits, and
         the step's cost is checked in double precision), in double where the
-        single-precision factorisation fails. Returns float64.
+        single-precision factorisation fails. With ``D`` the one factorisation
+        solves for ``rhs`` and ``D``'s columns together, and ``x = y + Y (I − Dᵀ Y)⁻¹ Dᵀ y``
+        (``y = K⁻¹ rhs``, ``Y = K⁻¹ D``). Returns float64.
         """
-        ordered = rhs[self.order]
+        ordered = rhs[self.order] if downdate is None else np.column_stack([rhs, downdate])[self.order]
         try:
             x = solveh_banded(bands.astype(np.float32), ordered.astype(np.float32), check_finite=False)
         except np.linalg.LinAlgError:
             x = solveh_banded(bands, ordered, check_finite=False)
         if not np.isfinite(x).all():
             x = solveh_banded(bands, ordered, check_finite=False)
+        if downdate is not None:
+            y, columns, d = x[:, 0].astype(np.float64), x[:, 1:].astype(np.float64), ordered[:, 1:]
+            x = y + columns @ np.linalg.solve(np.eye(d.shape[1]) - d.T @ columns, d.T @ y)
         out = np.empty(len(x), np.float64)
         out[self.order] = x
         return out
 
     def smooth_harmonic(self, x: np.ndarray, x_prev: np.ndarray,
                         eps: float) -> tuple[float, np.ndarray, np.ndarray]:
-        """E_smooth ``harmonic``: the deformation from the reference (interior and boundary rows), the
-        boundary's motion.
+        """E_smooth ``harmonic``: the deformation from the reference (interior and boundary rows) less
+        its parallax (with a depth, :meth:`_parallax`), the boundary's motion.
 
-        Returns cost, gradient (n,) and Gauss–Newton Hessian (band storage) at
-        (V, 2) positions; ``eps`` is unused (the signature of every form).
+        Returns cost, gradient (n,) and Gauss–Newton Hessian (band storage; with a
+        depth less ``harmonic_downdate`` ``D Dᵀ``) at (V, 2) positions; ``eps`` is
+        unused (the signature of every form).
         """
         d1 = (x - self.mesh.vertices).ravel()
         d2 = (x - x_prev).ravel()
         g1, g2 = self.interior_h @ d1, self.boundary_h @ d2  # the operators' normal matrices: no transposes
-        return float(d1 @ g1 + d2 @ g2), g1 + g2, self.harmonic_bands
+        cost = float(d1 @ g1 + d2 @ g2)
+        if self.parallax_basis is not None:
+            c = self.parallax_basis.T @ d1
+            w = self.parallax_inverse @ c
+            cost -= float(c @ w)
+            g1 = g1 - self.parallax_basis @ w
+        return cost, g1 + g2, self.harmonic_bands
 
     def smooth_vector(self, x: np.ndarray, x_prev: np.ndarray,
                       eps: float) -> tuple[float, np.ndarray, np.ndarray]:
@@ -160,11 +211,14 @@ class MeshModel:
         return float(r @ r), jac.T @ r, self.to_bands(jac.T @ jac)
 
     def smoothness(self, form: str) -> tuple[Callable[[np.ndarray, np.ndarray, float],
-                                                      tuple[float, np.ndarray, np.ndarray]], float]:
-        """The smoothness form ``form`` (a bound method of :data:`SMOOTHNESS`) and its mean Hessian
-        diagonal (what ``lam`` is relative to)."""
+                                                      tuple[float, np.ndarray, np.ndarray]], float,
+                                             np.ndarray | None]:
+        """The smoothness form ``form`` (a bound method of :data:`SMOOTHNESS`), its mean Hessian
+        diagonal (what ``lam`` is relative to) and the (n, k) low-rank ``D`` its Hessian has less than
+        its bands (``D Dᵀ``; None when it is all bands)."""
         method, trace = SMOOTHNESS[form]
-        return getattr(self, method), getattr(self, trace)
+        downdate = self.harmonic_downdate if form == "harmonic" else None
+        return getattr(self, method), getattr(self, trace), downdate
 
 
 def boundary_vertices(triangles: np.ndarray) -> np.ndarray:

@@ -1,6 +1,9 @@
-"""LMMeshTracker: zero motion, a known warp, every variant runs, eq. 4 gradient."""
+"""LMMeshTracker: zero motion, a known warp, every variant runs, eq. 4 gradient, a turn's parallax."""
 
 from __future__ import annotations
+
+import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -9,6 +12,9 @@ from nodeflow_capture.capture.lm import LMParams
 from nodeflow_capture.capture.mesh_model import MeshModel
 from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
 from nodeflow_capture.types import Frame
+
+from nodeflow.graph import load_graph
+from nodeflow.runs import run_graph
 
 
 def _warped(frame: Frame, a: np.ndarray) -> Frame:
@@ -86,3 +92,20 @@ def test_bilinear_sampling_is_exact_for_many_points():
     exact = ((im[y0, x0] * (1 - fx) + im[y0, x0 + 1] * fx) * (1 - fy)
              + (im[y0 + 1, x0] * (1 - fx) + im[y0 + 1, x0 + 1] * fx) * fy)
     assert np.abs(sample_bilinear(img, xy) - exact).max() < 0.02
+
+
+def test_leaving_a_turns_parallax_free_follows_the_nose_of_a_turning_head(tmp_path):
+    """The 3D head turn (60 frames): with the depth the tracked motion shows, the visible vertices'
+    p95 falls (measured 1.36 -> 1.07 px) and the clip stays tracked."""
+    graph = Path(__file__).resolve().parents[2] / "graphs" / "ablations" / "synthetic3d.yaml"
+    figures = []
+    for share in (0.0, 0.9):
+        out = tmp_path / str(share)
+        outcome = run_graph(load_graph(graph, {"frames": 60}, [f"capture/lm.parallax={share}"], out), out,
+                            progress=False)
+        assert outcome.status == "ok", outcome.error
+        metrics = json.loads((out / "metrics.json").read_text())
+        assert metrics["frames"] == 60
+        figures.append(metrics["visible_vertex_error_px"]["p95"])
+    without, with_parallax = figures
+    assert with_parallax < 0.9 * without

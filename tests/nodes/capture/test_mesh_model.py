@@ -49,3 +49,46 @@ def test_the_harmonic_smoothness_pulls_a_dragged_boundary_vertex_back_far_harder
     with_rows, without = pulls
     assert with_rows @ [5.0, 2.0] < 0 and without @ [5.0, 2.0] < 0, "both pull back"
     assert np.linalg.norm(with_rows) > 5 * np.linalg.norm(without)
+
+
+def _relief(v: np.ndarray) -> np.ndarray:
+    """(V,) a nose-like bump over a curved face, px: a depth with a parallax to leave free."""
+    nose = MESH.vertices[MESH.feature_index[30]]
+    r = np.linalg.norm(v - v.mean(axis=0), axis=1)
+    return 30.0 * np.exp(-0.5 * np.sum((v - nose) ** 2, axis=1) / 15.0**2) - 0.002 * r**2
+
+
+def test_with_a_depth_the_harmonic_smoothness_leaves_its_share_of_a_turn_free():
+    v = MESH.vertices.astype(np.float64)
+    a, t = AFFINE
+    z = _relief(v)
+    turned = v @ a.T + t + np.outer(z, [0.08, -0.03])  # affine + depth x the turn's 2-vector
+    model = MeshModel(MESH)
+    full, _, _ = model.smooth_harmonic(turned, turned, 0.0)
+    assert full > 0.1, "without a depth a turn's parallax costs"
+    for share in (1.0, 0.5):
+        model.set_parallax(z, share)
+        cost, grad, _ = model.smooth_harmonic(turned, turned, 0.0)
+        assert abs(cost - (1 - share) * full) < 1e-6 * full
+        if share == 1.0:
+            assert np.abs(grad).max() < 1e-6 * np.abs(model.harmonic_h @ (turned - v).ravel()).max()
+    bumped = turned.copy()
+    bumped[MESH.feature_index[30]] += [3.0, 0.0]  # the nose tip alone: not a turn
+    alone = MeshModel(MESH).smooth_harmonic(bumped - turned + v, v, 0.0)[0]
+    model.set_parallax(z, 1.0)
+    assert model.smooth_harmonic(bumped, bumped, 0.0)[0] > 0.5 * alone > 0
+    model.set_parallax(None)
+    assert model.harmonic_downdate is None and model.smooth_harmonic(turned, turned, 0.0)[0] == full
+
+
+def test_the_downdated_solve_matches_a_dense_solve():
+    model = MeshModel(MESH)
+    model.set_parallax(_relief(MESH.vertices.astype(np.float64)), 0.9)
+    h = (model.harmonic_h + sp.identity(model.n) * 0.5).tocsr()
+    d = 0.5 * model.harmonic_downdate / np.abs(model.harmonic_downdate).max()
+    rhs = np.random.default_rng(0).normal(size=model.n)
+    x = model.solve(model.to_bands(h), rhs, d)
+    exact = np.linalg.solve(h.toarray() - d @ d.T, rhs)
+    assert np.abs(x - exact).max() < 1e-3 * np.abs(exact).max()
+    plain = model.solve(model.to_bands(h), rhs)
+    assert np.abs(plain - np.linalg.solve(h.toarray(), rhs)).max() < 1e-3 * np.abs(exact).max()
