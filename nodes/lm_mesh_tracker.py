@@ -134,8 +134,10 @@ class LMMeshTracker(Node):
     def _parallax_depth(self, mesh: Mesh) -> ParallaxDepth | None:
         """The depth estimate of a new mesh (``parallax``; the harmonic smoothness, the markup's nose)."""
         p = self.params
+        if p.parallax <= 0 or p.smoothness != "harmonic":
+            return None
         groups = np.array(load_markup(p.markup).group_of_points())
-        if p.parallax <= 0 or p.smoothness != "harmonic" or len(groups) != len(mesh.feature_index):
+        if len(groups) != len(mesh.feature_index):
             return None
         nose = mesh.feature_index[groups == "nose"]
         return ParallaxDepth(mesh.vertices, nose, boundary_vertices(mesh.triangles)) if len(nose) else None

@@ -18,9 +18,9 @@ The estimate is used only once it is a head's relief: after
 the non-affine motion, moving the vertices :data:`MIN_RMS` px (RMS), and the
 nose standing out of the face's rim by :data:`MIN_RELIEF` standard
 deviations of the shape. A 2D warp of a photograph or a talking face's
-expression is another shape (relief 0.0–0.5 on the 2D synthetic clips;
-single_face explains 0.5–0.6 with it), a turning head's nose stands 2–3
-out (the 3D turn 2.9–3.0, carphone 2.0).
+expression is another shape (relief 0.0–0.5 on the 2D synthetic clips; on
+single_face the leading shape explains only 0.5–0.6 of the motion); a
+turning head's nose stands 2–3 out (the 3D turn 2.9–3.0, carphone 2.0).
 """
 
 from __future__ import annotations
