@@ -161,7 +161,6 @@ class LMMeshTracker(Node):
         if self._model is None or self._model.mesh is not mesh or prev_vertices is None \
                 or len(prev_vertices) != mesh.n_vertices:
             self._model = MeshModel(mesh, p.boundary_shape)
-            self._smoothness = self._model.smoothness(p.smoothness)
             self._depth = self._parallax_depth(mesh)
             self._first = make_reference(frame, mesh.vertices, mesh.triangles, p.pixel_step,
                                          p.min_gradient, p.max_pixels)
@@ -199,12 +198,11 @@ class LMMeshTracker(Node):
             trust = np.asarray(anchor_confidence, np.float64)
             weights = trust if weights is None else weights * trust
         x, cost, seen, shading = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights,
-                                             prior, self._term, self._smoothness, self._shading_prior(refs))
+                                             prior, self._term, shading_prior=self._shading_prior(refs))
         self._before_prev = x_prev
         self._shading = list(zip(refs, shading, strict=True))
         if self._depth is not None:
             self._model.set_parallax(self._depth.add(x), p.parallax)
-            self._smoothness = self._model.smoothness(p.smoothness)
         if p.reference == "keyframes" and anchor is not None and self._trustworthy(x, anchor, seen):
             self._keyframes.offer(lambda: make_reference(frame, x, mesh.triangles, p.pixel_step,
                                                          p.min_gradient, p.max_pixels), x[mesh.feature_index])
