@@ -79,8 +79,8 @@ variants:
   "LM start": {grid: {capture/lm.initial_guess: [zero, previous_velocity]}}
   "PF": {grid: {capture/pf.particles: [25, 400]}}
   "mesh": {grid: {capture/mesh.vertices: [150, 600]}}
-  "LM smoothness leaves a head turn's parallax free (the depth the tracked motion shows)":
-    set: [capture/lm.parallax=0.9]
+  "LM smoothness free on affine motion only (a head turn's parallax not left free)":
+    set: [capture/lm.parallax=0]
 report:
   file: metrics.json
   columns:

@@ -57,10 +57,11 @@ class LMParams(BaseModel):
     boundary_shape: float = Field(1.0, ge=0, description="harmonic: weight of the boundary vertices' "
                                   "deformation from their neighbours' affine motion (0: the boundary "
                                   "is only kept smooth from frame to frame)")
-    parallax: float = Field(0.0, ge=0, le=1, description="harmonic: share of a head turn's parallax (each "
+    parallax: float = Field(0.9, ge=0, le=1, description="harmonic: share of a head turn's parallax (each "
                             "vertex's move by its depth, nose before cheeks; the depth estimated from the "
                             "tracked motion, nodeflow_capture.capture.parallax) the smoothness leaves free "
-                            "once the estimate is a head's relief (0: only affine motion is free)")
+                            "once the estimate is a head's relief, less on a frame the image is less sure "
+                            "of (parallax_free; 0: only affine motion is free)")
     markup: str = Field("capture44", description="markup of the mesh's feature points (parallax: its 'nose' "
                         "group)")
     iterations: int = Field(2, ge=1, le=100, description="most LM iterations per frame")
@@ -183,6 +184,26 @@ def smoothness_share(error: float, params: LMParams) -> float:
     return float(np.clip(error / params.lam_at, low, high))
 
 
+def parallax_free(error: float, params: LMParams) -> float:
+    """The multiple (0..1] of ``parallax`` a frame whose :func:`tracking_error` is ``error`` leaves free.
+
+    ``1 / smoothness_share²`` capped at 1: the depth's parallax is left free
+    in proportion to the image's precision (its error's inverse square)
+    once the image is less sure than where the smoothness has ``lam``'s
+    weight; a crisp frame leaves all of ``parallax`` free. On a blurred
+    low-resolution face the image cannot place a freed nose, and the
+    smoothness's hold on it is what keeps it from the noise (carphone's
+    multiple is 5 on most frames, the 3D head turn's 0.3, the 3D hand's
+    0.6; 176x144 2.6). Measured with ``parallax`` 0.9: the full share
+    (multiple 1 on every frame) carphone 3.79 → 3.89 % NME, worst valid
+    frame 9.0 → 10.0 %; scaled by ``1 / smoothness_share`` 3.83 % (9.05);
+    by its square 3.80 % (9.00) — while the 3D head turn keeps its
+    0.74 px p95 and the 3D hand's covered vertices 10 frames after it
+    0.90 / 0.84 / 0.83 px (full share 0.82 / 0.81 / 0.82).
+    """
+    return min(1.0, 1.0 / smoothness_share(error, params)) ** 2
+
+
 def anchor_share(error: float, params: LMParams) -> float:
     """Share of the anchor's weight (0..1] on a frame whose :func:`tracking_error` is ``error``.
 
@@ -269,20 +290,22 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         else:
             bands = model.blocks_to_bands(blocks)
             curvature = float(bands[u].mean())
-        nonlocal anchor_scale, lam, error
+        nonlocal anchor_scale, lam, error, free
         if error is None and noise is not None:
             error = tracking_error(noise, curvature, radius, params)
             lam = params.lam * smoothness_share(error, params)
+            free = parallax_free(error, params)
         low = None
         if lam > 0:
             scale = lam * max(curvature, 1e-12) / trace
-            sc, sg, sh = smooth(pos, x_prev, params.eps)
+            sc, sg, sh = smooth(pos, x_prev, params.eps) if downdate is None else \
+                smooth(pos, x_prev, params.eps, free)
             cost = cost + scale * sc
             if bands is not None:
                 grad = grad + scale * sg
                 bands += scale * sh  # bands are this evaluation's own array
                 if downdate is not None:
-                    low = np.sqrt(scale) * downdate
+                    low = np.sqrt(scale * free) * downdate
         if anchor_scale < 0:
             share = anchor_share(error, params) if error is not None else 1.0
             anchor_scale = params.anchor_weight * max(curvature, 1e-12) * share
@@ -296,6 +319,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
 
     shading = params.shading if params.photometric else "none"
     anchor_scale, width, slack, radius, noise, error, lam = 0.0, 1.0, 0.0, 1.0, None, None, params.lam
+    free = 1.0
     anchored = anchor is not None and params.anchor_weight > 0
     if anchored:
         anchor = np.asarray(anchor, np.float64)

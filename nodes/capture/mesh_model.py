@@ -169,13 +169,14 @@ class MeshModel:
         return out
 
     def smooth_harmonic(self, x: np.ndarray, x_prev: np.ndarray,
-                        eps: float) -> tuple[float, np.ndarray, np.ndarray]:
+                        eps: float, free: float = 1.0) -> tuple[float, np.ndarray, np.ndarray]:
         """E_smooth ``harmonic``: the deformation from the reference (interior and boundary rows) less
         its parallax (with a depth, :meth:`_parallax`), the boundary's motion.
 
         Returns cost, gradient (n,) and Gauss–Newton Hessian (band storage; with a
-        depth less ``harmonic_downdate`` ``D Dᵀ``) at (V, 2) positions; ``eps`` is
-        unused (the signature of every form).
+        depth less ``free`` times ``harmonic_downdate`` ``D Dᵀ``) at (V, 2) positions;
+        ``free`` (0..1) scales the share of the parallax left free on this frame;
+        ``eps`` is unused (the signature of every form).
         """
         d1 = (x - self.mesh.vertices).ravel()
         d2 = (x - x_prev).ravel()
@@ -183,7 +184,7 @@ class MeshModel:
         cost = float(d1 @ g1 + d2 @ g2)
         if self.parallax_basis is not None:
             c = self.parallax_basis.T @ d1
-            w = self.parallax_inverse @ c
+            w = free * (self.parallax_inverse @ c)
             cost -= float(c @ w)
             g1 = g1 - self.parallax_basis @ w
         return cost, g1 + g2, self.harmonic_bands

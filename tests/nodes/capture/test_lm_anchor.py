@@ -6,7 +6,14 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from nodeflow_capture.capture.lm import LMParams, anchor_share, anchor_term, smoothness_share, tracking_error
+from nodeflow_capture.capture.lm import (
+    LMParams,
+    anchor_share,
+    anchor_term,
+    parallax_free,
+    smoothness_share,
+    tracking_error,
+)
 from nodeflow_capture.capture.mesh_model import MeshModel
 from nodeflow_capture.lm_mesh_tracker import LMMeshTracker
 from nodeflow_capture.types import Frame
@@ -63,6 +70,14 @@ def test_the_smoothness_weighs_in_proportion_to_the_tracking_error_within_its_ra
     assert smoothness_share(0.01, LMParams(lam_at=0)) == 1.0
     with pytest.raises(ValueError, match="lam_range"):
         LMParams(lam_range=(2.0, 1.0))
+
+
+def test_a_frame_leaves_less_parallax_free_the_less_sure_its_image_is():
+    params = LMParams()  # lam_at 0.25
+    assert parallax_free(0.01, params) == parallax_free(0.25, params) == 1.0
+    assert parallax_free(0.5, params) == pytest.approx(0.25)  # the smoothness at twice its weight
+    assert parallax_free(10.0, params) == pytest.approx(1 / 25)  # at the top of lam_range
+    assert parallax_free(10.0, LMParams(lam_at=0)) == 1.0  # a fixed weight: the whole share
 
 
 def _bump_error(scene, params: LMParams) -> float:

@@ -72,6 +72,8 @@ def test_with_a_depth_the_harmonic_smoothness_leaves_its_share_of_a_turn_free():
         assert abs(cost - (1 - share) * full) < 1e-6 * full
         if share == 1.0:
             assert np.abs(grad).max() < 1e-6 * np.abs(model.harmonic_h @ (turned - v).ravel()).max()
+    model.set_parallax(z, 1.0)
+    assert abs(model.smooth_harmonic(turned, turned, 0.0, 0.5)[0] - 0.5 * full) < 1e-6 * full
     bumped = turned.copy()
     bumped[MESH.feature_index[30]] += [3.0, 0.0]  # the nose tip alone: not a turn
     alone = MeshModel(MESH).smooth_harmonic(bumped - turned + v, v, 0.0)[0]
