@@ -185,21 +185,28 @@ def smoothness_share(error: float, params: LMParams) -> float:
 
 
 def parallax_free(error: float, params: LMParams) -> float:
-    """The multiple (0..1] of ``parallax`` a frame whose :func:`tracking_error` is ``error`` leaves free.
+    """The multiple (0..1] of ``parallax`` left free on a frame whose image is ``error`` sure.
 
-    ``1 / smoothness_share²`` capped at 1: the depth's parallax is left free
-    in proportion to the image's precision (its error's inverse square)
-    once the image is less sure than where the smoothness has ``lam``'s
-    weight; a crisp frame leaves all of ``parallax`` free. On a blurred
-    low-resolution face the image cannot place a freed nose, and the
-    smoothness's hold on it is what keeps it from the noise (carphone's
-    multiple is 5 on most frames, the 3D head turn's 0.3, the 3D hand's
-    0.6; 176x144 2.6). Measured with ``parallax`` 0.9: the full share
-    (multiple 1 on every frame) carphone 3.79 → 3.89 % NME, worst valid
-    frame 9.0 → 10.0 %; scaled by ``1 / smoothness_share`` 3.83 % (9.05);
-    by its square 3.80 % (9.00) — while the 3D head turn keeps its
-    0.74 px p95 and the 3D hand's covered vertices 10 frames after it
-    0.90 / 0.84 / 0.83 px (full share 0.82 / 0.81 / 0.82).
+    ``error`` is the :func:`tracking_error` of the image's sharpness — from
+    the robust scale of the residual, which a hand over part of the face
+    hardly moves, not its RMS. ``1 / smoothness_share²`` capped at 1: the
+    depth's parallax is left free in proportion to the image's precision
+    (its error's inverse square) once the image is less sure than where
+    the smoothness has ``lam``'s weight; a crisp frame leaves all of
+    ``parallax`` free. On a blurred low-resolution face the image cannot
+    place a freed nose, and the smoothness's hold on it is what keeps it
+    from the noise (the multiple from the robust scale: 4 on carphone's
+    median frame, 2.1 at 176x144, 0.25–0.6 on the 3D head turn and the 3D
+    hand). Measured with ``parallax`` 0.9: the full
+    share (multiple 1 on every frame) carphone 3.79 → 3.89 % NME, worst
+    valid frame 9.0 → 10.0 %; scaled by ``1 / smoothness_share`` 3.83 %
+    (9.05); by its square 3.80 % (9.00), and from the robust scale 3.82 %
+    (9.01) — while the 3D head turn keeps its 0.74 px p95. The RMS would
+    count the hand: while it covers the face the multiple rises to 2 and
+    the parallax, which carries the covered vertices, is a quarter free
+    (3D hand 1.95 / 2.23 / 2.07 px p95, its covered vertices 10 frames
+    after it 0.90 / 0.84 / 0.83 px; from the robust scale 1.85 / 2.13 /
+    1.91 and 0.82 / 0.81 / 0.82, as with the full share).
     """
     return min(1.0, 1.0 / smoothness_share(error, params)) ** 2
 
@@ -294,7 +301,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if error is None and noise is not None:
             error = tracking_error(noise, curvature, radius, params)
             lam = params.lam * smoothness_share(error, params)
-            free = parallax_free(error, params)
+            free = parallax_free(error * sharp_noise / max(noise, 1e-12), params)
         low = None
         if lam > 0:
             scale = lam * max(curvature, 1e-12) / trace
@@ -319,7 +326,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
 
     shading = params.shading if params.photometric else "none"
     anchor_scale, width, slack, radius, noise, error, lam = 0.0, 1.0, 0.0, 1.0, None, None, params.lam
-    free = 1.0
+    free, sharp_noise = 1.0, 0.0
     anchored = anchor is not None and params.anchor_weight > 0
     if anchored:
         anchor = np.asarray(anchor, np.float64)
@@ -355,6 +362,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if not anchored:  # the feature vertices give the scale the anchor points would
             radius = rms_radius(x[model.mesh.feature_index])
         noise = float(np.sqrt(np.mean(np.concatenate([s.residual for s in sampled]) ** 2)))
+        sharp_noise = noise if occlusion is None else occlusion[1]
     cost, grad, bands, low, seen, sampled = evaluate(x, sampled=sampled)
     mu = 1e-3
     for iteration in range(params.iterations):
