@@ -48,13 +48,14 @@ undoes a distortion, and a jaw dragged by a hand or a head turn came back
 slowly if at all (3D hand clip: the covered vertices' p95 10 frames after
 the hand left 3.8 px with it, 4.1 without; head turn visible vertices
 0.30 / 2.48 px against 0.34 / 2.73). A head turn is no affine motion of
-the face (the nose moves against the cheeks: parallax); with ``parallax`` >
-0 (a variant, 0 by default) the harmonic smoothness leaves that share of
-it free once the tracked motion shows the face's depth
-(:mod:`nodeflow_capture.capture.parallax`): on the 3D clips the nose follows
-(head turn visible vertices 0.17 / 1.04 → 0.15 / 0.74 px median / p95, the
-hand 2.09 → 1.85 px p95), on carphone the NME rises 3.79 → 3.89 %, so it is
-not the default (docs/accuracy.md). ``lam`` is relative: the
+the face (the nose moves against the cheeks: parallax); the harmonic
+smoothness leaves ``parallax`` (0.9) of it free once the tracked motion
+shows the face's depth (:mod:`nodeflow_capture.capture.parallax`), less
+on a frame whose image is blurred
+(:func:`~nodeflow_capture.capture.lm.parallax_free`): on the 3D clips the
+nose follows (head turn visible vertices 0.17 / 1.04 → 0.15 / 0.74 px
+median / p95, the hand 2.09 → 1.85 px p95), carphone 3.79 → 3.82 % NME
+(the whole share on every frame: 3.89 %; docs/accuracy.md). ``lam`` is relative: the
 smoothness Hessian is scaled so that ``lam = 1`` weighs it like the data
 term's mean curvature.
 

@@ -262,7 +262,10 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     ``anchor_weight`` times the data curvature at the start times
     :func:`anchor_share`; the smoothness weighs ``lam`` times
     :func:`smoothness_share` (both from the :func:`tracking_error` at the
-    start, per-pixel data terms; ``lam`` alone otherwise); ``prior`` (F,), the
+    start, per-pixel data terms; ``lam`` alone otherwise) and, with a depth
+    (:meth:`MeshModel.set_parallax`), leaves :func:`parallax_free` of its
+    share of the parallax free (from the residual's robust scale where
+    occlusion is handled, its RMS otherwise); ``prior`` (F,), the
     triangles' visibility on the previous frame, keeps covered pixels out of
     the gain and bias fit, and ``shading_prior`` (per reference, its gain and bias coefficients on
     the previous frame, or None) draws this frame's. ``term`` and ``smoothness`` (the bound form, its

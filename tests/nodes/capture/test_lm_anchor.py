@@ -139,3 +139,43 @@ def test_a_biased_anchor_pulls_less_where_the_image_tracks_well(scene):
     assert poor > crisp + 0.2  # 0.81 (share 0.56)
     always = LMParams(anchor_full_at=1e-6, iterations=5)  # the share is 1 on any image
     assert _biased_anchor_pull(scene, always) == _biased_anchor_pull(scene, full)
+
+
+def _parallax_errors(scene, monkeypatch, change, params: LMParams) -> tuple[float, float]:
+    """The smoothness's and the parallax's :func:`tracking_error` on a frame ``change(frame image)``."""
+    import nodeflow_capture.capture.lm as lm_module
+
+    frame, mesh = scene
+    errors = {}
+    for name in ("smoothness_share", "parallax_free"):
+        real = getattr(lm_module, name)
+        monkeypatch.setattr(lm_module, name, lambda e, p, real=real, name=name: errors.setdefault(name, e)
+                            and real(e, p))
+    lm = LMMeshTracker("lm", params)
+    lm.open()
+    v0 = lm.process(0, frame=frame, mesh=mesh)["vertices"]
+    lm._model.set_parallax(np.linalg.norm(mesh.vertices - mesh.vertices.mean(axis=0), axis=1), 0.9)
+    frame1 = Frame(1, 1 / 30, change(frame.bgr.copy()))
+    lm.process(1, frame=frame1, mesh=mesh, guess=v0, prev_frame=frame, prev_vertices=v0)
+    return errors["smoothness_share"], errors["parallax_free"]
+
+
+def test_a_hand_over_the_face_keeps_the_parallax_free_a_blurred_image_does_not(scene, monkeypatch):
+    mesh = scene[1]
+    x0, y0 = np.floor(mesh.vertices.min(axis=0)).astype(int)
+    x1, y1 = np.ceil(mesh.vertices.max(axis=0)).astype(int)
+
+    def cover(img: np.ndarray) -> np.ndarray:  # a flat "hand" over the lower third of the face
+        img[y0 + 2 * (y1 - y0) // 3:y1, x0:x1] = 200
+        return img
+
+    def blur(img: np.ndarray) -> np.ndarray:
+        noisy = cv2.GaussianBlur(img, (0, 0), 8.0) + np.random.default_rng(2).normal(0, 12, img.shape)
+        return np.clip(noisy, 0, 255).astype(np.uint8)
+
+    params = LMParams(lam_at=0.05)  # this crisp render's errors are a fifth of a real clip's
+    smooth, free = _parallax_errors(scene, monkeypatch, cover, params)
+    assert smoothness_share(smooth, params) > 2, "the hand is a reason for more smoothness"  # 0.18
+    assert parallax_free(free, params) == 1.0, "but not for holding the parallax"  # 0.02
+    _, free = _parallax_errors(scene, monkeypatch, blur, params)
+    assert parallax_free(free, params) < 0.5, "a blurred, noisy image holds it"  # 0.15
