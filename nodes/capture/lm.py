@@ -304,6 +304,7 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         if error is None and noise is not None:
             error = tracking_error(noise, curvature, radius, params)
             lam = params.lam * smoothness_share(error, params)
+            # the image's sharpness: the error with the residual's robust scale for its RMS
             free = parallax_free(error * sharp_noise / max(noise, 1e-12), params)
         low = None
         if lam > 0:
