@@ -82,9 +82,10 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
     recovered, recovered95 = (_kind_median(sweep, kinds, "3D synthetic",
                                            f"covered vertices {q} px 10 frames after the hand")
                               for q in ("median", "p95"))
-    rows.append([f"3D synthetic hand: the vertices it covered, 10 frames after it left — target all within "
-                 f"1 px {'met' if recovered95 <= 1.0 else 'not met'}",
-                 f"{recovered:.2f} px median, {recovered95:.1f} px p95" if np.isfinite(recovered)
+    rows.append([f"3D synthetic hand: the vertices it covered, 10 frames after it left — target within 1 px "
+                 f"(their 95th percentile, median of the hand's clips) "
+                 f"{'met' if recovered95 <= 1.0 else 'not met'}",
+                 f"{recovered:.2f} px median, {recovered95:.2f} px p95" if np.isfinite(recovered)
                  else "not measured: the face was declared lost before the hand left"])
     speed = next(r for name, r in results["speed"].items() if name.startswith("single_face"))
     ms = speed["chain_ms_median"]
