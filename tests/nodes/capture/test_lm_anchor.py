@@ -146,11 +146,18 @@ def _parallax_errors(scene, monkeypatch, change, params: LMParams) -> tuple[floa
     import nodeflow_capture.capture.lm as lm_module
 
     frame, mesh = scene
-    errors = {}
-    for name in ("smoothness_share", "parallax_free"):
+    errors: dict[str, float] = {}
+
+    def recording(name: str):
         real = getattr(lm_module, name)
-        monkeypatch.setattr(lm_module, name, lambda e, p, real=real, name=name: errors.setdefault(name, e)
-                            and real(e, p))
+
+        def record(error: float, params: LMParams) -> float:
+            errors.setdefault(name, error)  # the frame's first call: the error at the start
+            return real(error, params)
+        return record
+
+    for name in ("smoothness_share", "parallax_free"):
+        monkeypatch.setattr(lm_module, name, recording(name))
     lm = LMMeshTracker("lm", params)
     lm.open()
     v0 = lm.process(0, frame=frame, mesh=mesh)["vertices"]
