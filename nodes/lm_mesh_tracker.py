@@ -79,7 +79,7 @@ from typing import Any
 
 import numpy as np
 from nodeflow_capture.capture.keyframes import KeyframeSet
-from nodeflow_capture.capture.lm import LMParams, track_frame
+from nodeflow_capture.capture.lm import LMParams, covered_weights, track_frame
 from nodeflow_capture.capture.mesh_model import MeshModel, boundary_vertices
 from nodeflow_capture.capture.parallax import ParallaxDepth
 from nodeflow_capture.capture.photometric import DATA_TERMS, Reference, make_reference
@@ -198,8 +198,14 @@ class LMMeshTracker(Node):
         if anchor_confidence is not None and len(anchor_confidence) == len(mesh.feature_index):
             trust = np.asarray(anchor_confidence, np.float64)
             weights = trust if weights is None else weights * trust
+        smoothness = None
+        if p.smoothness == "harmonic" and p.covered_stiffness > 0 and prior is not None:
+            stiff = covered_weights(seen_before, p)
+            if (stiff > 1).any():
+                smoothness = self._model.stiffened_harmonic(stiff)
         x, cost, seen, shading = track_frame(self._model, refs, frame, starts, x_prev, p, anchor, weights,
-                                             prior, self._term, shading_prior=self._shading_prior(refs))
+                                             prior, self._term, smoothness,
+                                             shading_prior=self._shading_prior(refs))
         self._before_prev = x_prev
         self._shading = list(zip(refs, shading, strict=True))
         if self._depth is not None:

@@ -81,6 +81,8 @@ variants:
   "mesh": {grid: {capture/mesh.vertices: [150, 600]}}
   "LM smoothness free on affine motion only (a head turn's parallax not left free)":
     set: [capture/lm.parallax=0]
+  "LM smoothness as stiff under a hand as elsewhere (covered vertices bend freely)":
+    set: [capture/lm.covered_stiffness=0]
 report:
   file: metrics.json
   columns:

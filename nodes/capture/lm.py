@@ -62,6 +62,13 @@ class LMParams(BaseModel):
                             "tracked motion, nodeflow_capture.capture.parallax) the smoothness leaves free "
                             "once the estimate is a head's relief, less on a frame the image is less sure "
                             "of (parallax_free; 0: only affine motion is free)")
+    covered_stiffness: float = Field(6.0, ge=0, description="harmonic: the smoothness rows of a vertex the "
+                                     "previous frame found covered weigh up to 1 + this (covered_weights: "
+                                     "under a hand a vertex keeps the reference shape, its affine motion and "
+                                     "parallax free; 0: one weight everywhere)")
+    covered_below: float = Field(0.25, gt=0, le=1, description="visibility under which a vertex counts as "
+                                 "covered, fully at 0 (an expression's change of appearance leaves most "
+                                 "vertices of a real face at 0.3-0.9)")
     markup: str = Field("capture44", description="markup of the mesh's feature points (parallax: its 'nose' "
                         "group)")
     iterations: int = Field(2, ge=1, le=100, description="most LM iterations per frame")
@@ -209,6 +216,31 @@ def parallax_free(error: float, params: LMParams) -> float:
     1.91 and 0.82 / 0.81 / 0.82, as with the full share).
     """
     return min(1.0, 1.0 / smoothness_share(error, params)) ** 2
+
+
+def covered_weights(visibility: np.ndarray, params: LMParams) -> np.ndarray:
+    """(V,) weights ≥ 1 of each vertex's harmonic smoothness rows from its visibility (V,) 0..1.
+
+    ``1 + covered_stiffness · clip((covered_below − v) / covered_below, 0, 1)``:
+    1 for a vertex seen at least ``covered_below``, ``1 + covered_stiffness``
+    for one fully covered. Nothing under a hand measures how the face bends
+    there; the hand's pixels the occlusion weights leave in partly covered
+    triangles bend it anyway, and a covered vertex that bends drags its
+    visible neighbours with it through the smoothness. Stiffer rows keep a
+    covered patch in the reference shape (its affine motion and a head
+    turn's parallax still free) while the visible face around it moves it.
+    Measured (4 3D clips, the hand's three textures, the two real clips):
+    weight 7 below 0.25 took the 3D hand's visible vertices from 1.85 / 2.13 /
+    1.91 px p95 to 1.74 / 1.87 / 1.78, its covered vertices 10 frames after it
+    from 0.82 / 0.81 / 0.82 to 0.86 / 0.78 / 0.81, carphone 3.82 → 3.79 %
+    NME, single_face 3.27 → 3.28 %, the head turn, light and 176x144 clips
+    within 0.01 px. A threshold of 1 (every vertex less than fully seen)
+    stiffened real faces wherever an expression changes their appearance:
+    single_face 3.36 % at weight 4; 0.5 gave 3.32 %.
+    """
+    v = np.asarray(visibility, np.float64)
+    below = params.covered_below
+    return 1.0 + params.covered_stiffness * np.clip((below - v) / below, 0.0, 1.0)
 
 
 def anchor_share(error: float, params: LMParams) -> float:

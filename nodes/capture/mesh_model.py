@@ -59,6 +59,8 @@ class MeshModel:
         self.umbrella_bands = self.to_bands(self.umbrella_h)
         self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t, boundary_shape)
         self.interior_h = (self.harmonic.T @ self.harmonic).tocsr()
+        self.harmonic_t = self.harmonic.T.tocsr()
+        self._row_pairs = self._row_pair_slots(self.harmonic)
         self.boundary_h = (self.boundary_umbrella.T @ self.boundary_umbrella).tocsr()
         self.harmonic_h = (self.interior_h + self.boundary_h).tocsr()
         self.harmonic_bands = self.to_bands(self.harmonic_h)
@@ -77,15 +79,19 @@ class MeshModel:
         and scale cost nothing) and penalise the non-affine distortion —
         swirls, a dragged jaw — that frame-to-frame smoothness lets accumulate
         and never undoes. The second keeps the boundary vertices smooth from
-        frame to frame. Both ⊗ I₂.
+        frame to frame. Both ⊗ I₂; ``harmonic_row_vertex`` (R,) names the vertex
+        of each row of the first (before ⊗ I₂).
         """
         lap, _ = laplace_beltrami(v, t)
         boundary = boundary_vertices(t)
         interior = np.setdiff1d(np.arange(len(v)), boundary)
         rows = lap[interior]
         rows = sp.diags(1.0 / np.abs(rows[np.arange(len(interior)), interior].A1)) @ rows
+        self.harmonic_row_vertex = interior
         if boundary_shape > 0:
-            rows = sp.vstack([rows, boundary_shape * boundary_affine_rows(v, self.mesh.edges, boundary)])
+            affine, kept = boundary_affine_rows(v, self.mesh.edges, boundary)
+            rows = sp.vstack([rows, boundary_shape * affine])
+            self.harmonic_row_vertex = np.concatenate([interior, kept])
         pick = sp.identity(len(v), format="csr")[boundary]
         umbrella = pick @ (sp.identity(len(v), format="csr")
                            - sp.csr_matrix((self.edge_w, (self.edge_i, self.edge_j)), shape=(len(v), len(v))))
@@ -95,10 +101,35 @@ class MeshModel:
     def set_parallax(self, depth: np.ndarray | None, share: float = 1.0) -> None:
         """Leave ``share`` (0..1) of the parallax of a depth per vertex (V,) — any unit, only its shape
         counts — free in the harmonic smoothness; None: none (:meth:`_parallax`)."""
+        self._depth, self._share = depth, share
         self.parallax_basis, self.parallax_inverse, self.harmonic_downdate = self._parallax(depth, share)
 
-    def _parallax(self, depth: np.ndarray | None,
-                  share: float) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    def _row_pair_slots(self, rows: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per row ``a`` of ``rows`` (R, n), the upper-band entries of ``a aᵀ``: (R + 1,) pointers,
+        their flat band slots and values (what a row's extra weight adds to the Hessian's bands).
+
+        Built for the rows of each length at once (a mesh has a handful of lengths).
+        """
+        counts = np.diff(rows.indptr)
+        slot_of, value_of = [None] * rows.shape[0], [None] * rows.shape[0]
+        for c in np.unique(counts):
+            same = np.flatnonzero(counts == c)
+            at = rows.indptr[same][:, None] + np.arange(c)
+            cols, vals = rows.indices[at], rows.data[at]  # (m, c)
+            i = np.repeat(cols, c, axis=1).ravel()
+            j = np.tile(cols, (1, c)).ravel()
+            products = (vals[:, :, None] * vals[:, None, :]).reshape(len(same), -1)
+            upper = (self.rank[i] <= self.rank[j]).reshape(len(same), -1)
+            _, slot = self._band_slots(i, j)
+            start = np.r_[0, np.cumsum(upper.sum(axis=1))]
+            for k, r in enumerate(same):
+                slot_of[r] = slot[start[k]:start[k + 1]]
+                value_of[r] = products[k][upper[k]]
+        pointers = np.r_[0, np.cumsum([len(x) for x in slot_of])]
+        return pointers, np.concatenate(slot_of), np.concatenate(value_of)
+
+    def _parallax(self, depth: np.ndarray | None, share: float, extra: np.ndarray | None = None
+                  ) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
         """The harmonic smoothness's parallax terms: ``U`` (n, 2), ``share · M⁻¹`` (2, 2) and ``D`` (n, 2).
 
         A head turn moves vertex ``i`` by an affine map plus ``z_i w`` (its
@@ -118,6 +149,8 @@ class MeshModel:
         columns = np.zeros((self.n, 2))
         columns[0::2, 0], columns[1::2, 1] = z, z
         basis = self.interior_h @ columns
+        if extra is not None:
+            basis = basis + self.harmonic_t @ (extra[:, None] * (self.harmonic @ columns))
         normal = columns.T @ basis
         eigen, vectors = np.linalg.eigh(normal)
         if not eigen[0] > 1e-9 * max(float(eigen[-1]), 1e-300):
@@ -168,6 +201,31 @@ class MeshModel:
         out[self.order] = x
         return out
 
+    def stiffened_harmonic(self, vertex_weights: np.ndarray) -> tuple[Callable, float, np.ndarray | None]:
+        """The harmonic smoothness with each vertex's interior and boundary-shape rows weighted by
+        ``vertex_weights`` (V,), ≥ 1: what :meth:`smoothness` gives for ``harmonic``, the rows
+        reweighted (its trace, what ``lam`` is relative to, stays the unweighted one).
+
+        Only the rows weighing more than 1 are added to the Hessian's bands
+        (their ``a aᵀ`` entries, precomputed per row); the parallax left free
+        (:meth:`set_parallax`) is taken from the weighted rows, so the Hessian
+        less its downdate stays positive semi-definite.
+        """
+        extra = np.repeat(np.asarray(vertex_weights, np.float64)[self.harmonic_row_vertex] - 1.0, 2)
+        rows = np.flatnonzero(extra > 0)
+        pointers, slots, values = self._row_pairs
+        counts = pointers[rows + 1] - pointers[rows]
+        pick = np.repeat(pointers[rows] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+        bands = self.harmonic_bands.copy()
+        np.add.at(bands.reshape(-1), slots[pick], np.repeat(extra[rows], counts) * values[pick])
+        basis, inverse, downdate = self._parallax(self._depth, self._share, extra)
+
+        def smooth(x: np.ndarray, x_prev: np.ndarray, eps: float,
+                   free: float = 1.0) -> tuple[float, np.ndarray, np.ndarray]:
+            return self._harmonic(extra, bands, basis, inverse, x, x_prev, free)
+
+        return smooth, self.harmonic_trace, downdate
+
     def smooth_harmonic(self, x: np.ndarray, x_prev: np.ndarray,
                         eps: float, free: float = 1.0) -> tuple[float, np.ndarray, np.ndarray]:
         """E_smooth ``harmonic``: the deformation from the reference (interior and boundary rows) less
@@ -178,16 +236,26 @@ class MeshModel:
         ``free`` (0..1) scales the share of the parallax left free on this frame;
         ``eps`` is unused (the signature of every form).
         """
+        return self._harmonic(None, self.harmonic_bands, self.parallax_basis, self.parallax_inverse,
+                              x, x_prev, free)
+
+    def _harmonic(self, extra: np.ndarray | None, bands: np.ndarray, basis: np.ndarray | None,
+                  inverse: np.ndarray | None, x: np.ndarray, x_prev: np.ndarray,
+                  free: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """:meth:`smooth_harmonic` with the interior rows' extra weights ``extra`` (R,) or None, the
+        Hessian's bands, and the parallax basis ``U`` (n, 2) and ``share · M⁻¹`` (2, 2) or None."""
         d1 = (x - self.mesh.vertices).ravel()
         d2 = (x - x_prev).ravel()
         g1, g2 = self.interior_h @ d1, self.boundary_h @ d2  # the operators' normal matrices: no transposes
+        if extra is not None:
+            g1 = g1 + self.harmonic_t @ (extra * (self.harmonic @ d1))
         cost = float(d1 @ g1 + d2 @ g2)
-        if self.parallax_basis is not None:
-            c = self.parallax_basis.T @ d1
-            w = free * (self.parallax_inverse @ c)
+        if basis is not None:
+            c = basis.T @ d1
+            w = free * (inverse @ c)
             cost -= float(c @ w)
-            g1 = g1 - self.parallax_basis @ w
-        return cost, g1 + g2, self.harmonic_bands
+            g1 = g1 - basis @ w
+        return cost, g1 + g2, bands
 
     def smooth_vector(self, x: np.ndarray, x_prev: np.ndarray,
                       eps: float) -> tuple[float, np.ndarray, np.ndarray]:
@@ -230,8 +298,10 @@ def boundary_vertices(triangles: np.ndarray) -> np.ndarray:
     return np.unique(uniq[counts == 1])
 
 
-def boundary_affine_rows(vertices: np.ndarray, edges: np.ndarray, boundary: np.ndarray) -> sp.csr_matrix:
-    """(R, V) rows ``x_i − Σ_j w_ij x_j`` for boundary vertices ``i``, zero on any affine map of the mesh.
+def boundary_affine_rows(vertices: np.ndarray, edges: np.ndarray,
+                         boundary: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    """(R, V) rows ``x_i − Σ_j w_ij x_j`` for boundary vertices ``i``, zero on any affine map of the
+    mesh, and the (R,) vertex ``i`` of each row.
 
     ``w_i`` are the smallest weights over the neighbours ``j`` of ``i`` that
     reproduce its reference position and a constant (``Σ_j w_ij = 1``,
@@ -250,7 +320,7 @@ def boundary_affine_rows(vertices: np.ndarray, edges: np.ndarray, boundary: np.n
     """
     v = np.asarray(vertices, np.float64)
     both = np.concatenate([edges, edges[:, ::-1]])
-    rows, cols, vals, count = [], [], [], 0
+    rows, cols, vals, kept = [], [], [], []
     for i in boundary:
         near = both[both[:, 0] == i, 1]
         design = np.vstack([np.ones(len(near)), v[near].T])  # (3, k)
@@ -258,11 +328,11 @@ def boundary_affine_rows(vertices: np.ndarray, edges: np.ndarray, boundary: np.n
         w, *_ = np.linalg.lstsq(design, target, rcond=None)  # the smallest weights when k ≥ 3
         if len(near) < 3 or np.abs(design @ w - target).max() > 1e-6 * (1.0 + np.abs(v[i]).max()):
             continue
-        rows.extend([count] * (len(near) + 1))
+        rows.extend([len(kept)] * (len(near) + 1))
         cols.extend([int(i), *near.tolist()])
         vals.extend([1.0, *(-w).tolist()])
-        count += 1
-    return sp.csr_matrix((vals, (rows, cols)), shape=(count, len(v)))
+        kept.append(int(i))
+    return sp.csr_matrix((vals, (rows, cols)), shape=(len(kept), len(v))), np.array(kept, np.int64)
 
 
 SMOOTHNESS: dict[str, tuple[str, str]] = {

@@ -14,8 +14,9 @@ AFFINE = np.array([[1.1, 0.25], [-0.2, 0.9]]), np.array([12.0, -7.0])
 def test_boundary_rows_vanish_on_affine_maps_and_see_a_moved_vertex():
     v = MESH.vertices.astype(np.float64)
     boundary = boundary_vertices(MESH.triangles)
-    rows = boundary_affine_rows(v, MESH.edges, boundary)
+    rows, kept = boundary_affine_rows(v, MESH.edges, boundary)
     assert rows.shape == (len(boundary), len(v)), "every boundary vertex of this mesh has a row"
+    assert (kept == boundary).all()
     a, t = AFFINE
     assert np.abs(rows @ (v @ a.T + t)).max() < 1e-8
     moved = v.copy()
@@ -26,8 +27,9 @@ def test_boundary_rows_vanish_on_affine_maps_and_see_a_moved_vertex():
 def test_a_vertex_its_neighbours_cannot_reproduce_gets_no_row():
     v = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     edges = np.array([[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]])
-    rows = boundary_affine_rows(v, edges, np.arange(4))
+    rows, kept = boundary_affine_rows(v, edges, np.arange(4))
     assert rows.shape == (2, 4), "the corners 0 and 3 have two neighbours each: no row"
+    assert kept.tolist() == [1, 2]
     assert isinstance(rows, sp.csr_matrix)
 
 
