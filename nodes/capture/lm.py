@@ -224,19 +224,22 @@ def covered_weights(visibility: np.ndarray, params: LMParams) -> np.ndarray:
     ``1 + covered_stiffness · clip((covered_below − v) / covered_below, 0, 1)``:
     1 for a vertex seen at least ``covered_below``, ``1 + covered_stiffness``
     for one fully covered. Nothing under a hand measures how the face bends
-    there; the hand's pixels the occlusion weights leave in partly covered
-    triangles bend it anyway, and a covered vertex that bends drags its
-    visible neighbours with it through the smoothness. Stiffer rows keep a
-    covered patch in the reference shape (its affine motion and a head
-    turn's parallax still free) while the visible face around it moves it.
-    Measured (4 3D clips, the hand's three textures, the two real clips):
-    weight 7 below 0.25 took the 3D hand's visible vertices from 1.85 / 2.13 /
-    1.91 px p95 to 1.74 / 1.87 / 1.78, its covered vertices 10 frames after it
-    from 0.82 / 0.81 / 0.82 to 0.86 / 0.78 / 0.81, carphone 3.82 → 3.79 %
-    NME, single_face 3.27 → 3.28 %, the head turn, light and 176x144 clips
-    within 0.01 px. A threshold of 1 (every vertex less than fully seen)
-    stiffened real faces wherever an expression changes their appearance:
-    single_face 3.36 % at weight 4; 0.5 gave 3.32 %.
+    there, yet what the occlusion weights leave of the hand's pixels bends it;
+    stiffer rows keep a covered patch in the reference shape (its affine
+    motion and a head turn's parallax still free), which on a face is nearer
+    the truth. On the 3D hand clip (texture 1, frames the hand covers) the
+    covered vertices' mean error fell from 3.7–9.1 to 2.8–7.8 px and the p95
+    of the visible vertices next to them from 5.5–9.2 to 3.3–7.9 px; a hand
+    whose pixels move like skin drags a stiff patch as a whole, its covered
+    vertices less (tests: 5.7 → 3.1 px) but its visible neighbours no less.
+    Measured on 4 3D clips, the hand's three textures and the two real clips
+    (weight 7 below 0.25): the hand's visible vertices 1.85 / 2.13 / 1.91 →
+    1.74 / 1.89 / 1.81 px p95, its covered vertices 10 frames after it 0.82 /
+    0.81 / 0.82 → 0.86 / 0.79 / 0.82, carphone 3.82 → 3.79 % NME, single_face
+    3.27 % either way, the head turn, light and 176x144 clips within 0.01 px.
+    Counted below 1 (any vertex less than fully seen) it stiffened real faces
+    wherever an expression changes their appearance, most vertices of
+    single_face being seen 0.3–0.9: 3.36 % at weight 4, 3.32 % below 0.5.
     """
     v = np.asarray(visibility, np.float64)
     below = params.covered_below

@@ -96,3 +96,43 @@ def test_the_downdated_solve_matches_a_dense_solve():
     assert np.abs(x - exact).max() < 1e-3 * np.abs(exact).max()
     plain = model.solve(model.to_bands(h), rhs)
     assert np.abs(plain - np.linalg.solve(h.toarray(), rhs)).max() < 1e-3 * np.abs(exact).max()
+
+
+def test_stiffened_rows_are_the_harmonic_smoothness_with_those_rows_weighted():
+    model = MeshModel(MESH)
+    v = MESH.vertices.astype(np.float64)
+    model.set_parallax(_relief(v), 0.9)
+    rng = np.random.default_rng(5)
+    x, x_prev = v + rng.normal(0, 1.0, v.shape), v + rng.normal(0, 1.0, v.shape)
+    weights = np.ones(MESH.n_vertices)
+    weights[rng.choice(MESH.n_vertices, 20, replace=False)] = 7.0
+    smooth, trace, downdate = model.stiffened_harmonic(weights)
+    assert trace == model.harmonic_trace, "lam stays relative to the unweighted rows"
+    rows = np.repeat(weights[model.harmonic_row_vertex], 2)
+    interior = (model.harmonic.T @ sp.diags(rows) @ model.harmonic).tocsr()
+    h = (interior + model.boundary_h).toarray()
+    cost, grad, bands = smooth(x, x_prev, 0.0, 1.0)
+    assert np.abs(bands - model.to_bands(sp.csr_matrix(h))).max() < 1e-9
+    assert np.linalg.eigvalsh(h - downdate @ downdate.T).min() > -1e-9, "the downdate keeps it PSD"
+    unweighted = MeshModel(MESH)  # without a depth: the plain quadratic form
+    cost, grad, _ = unweighted.stiffened_harmonic(weights)[0](x, x_prev, 0.0)
+    d1, d2 = (x - v).ravel(), (x - x_prev).ravel()
+    assert np.isclose(cost, d1 @ interior @ d1 + d2 @ unweighted.boundary_h @ d2)
+    assert np.allclose(grad, interior @ d1 + unweighted.boundary_h @ d2)
+    same = model.stiffened_harmonic(np.ones(MESH.n_vertices))[0](x, x_prev, 0.0, 0.5)
+    plain = model.smooth_harmonic(x, x_prev, 0.0, 0.5)
+    assert np.isclose(same[0], plain[0]) and np.allclose(same[1], plain[1]) and np.allclose(same[2], plain[2])
+
+
+def test_a_stiffened_patch_costs_its_weight_to_bend_and_nothing_to_move_affinely():
+    model = MeshModel(MESH)
+    v = MESH.vertices.astype(np.float64)
+    a, t = AFFINE
+    patch = np.linalg.norm(v - v.mean(axis=0), axis=1) < 25
+    bent = v.copy()
+    bent[patch] += [0.0, 3.0]  # the patch dragged against the face around it
+    weights = np.where(patch, 7.0, 1.0)
+    smooth = model.stiffened_harmonic(weights)[0]
+    assert abs(smooth(v @ a.T + t, v @ a.T + t, 0.0)[0]) < 1e-9
+    plain = model.smooth_harmonic(bent, bent, 0.0)[0]
+    assert 2.0 * plain < smooth(bent, bent, 0.0)[0] < 7.0 * plain
