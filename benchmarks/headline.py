@@ -74,11 +74,13 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
     medians = _kind_values(sweep, kinds, "3D synthetic", "visible vertex median px")
     p95s = _kind_values(sweep, kinds, "3D synthetic", "visible vertex p95 px")
     missed = sorted(clip for clip in p95s if p95s[clip] > 2.0 or medians.get(clip, 0.0) > 0.5)
+    worst = [max(p95s, key=p95s.get)] if p95s else []  # named when every clip meets them
     rows.append([f"3D synthetic (head turns, a hand, light, low resolution) — targets ≤ 0.5 / ≤ 2 px on "
                  f"every clip {'not met' if missed else 'met'}",
                  f"visible vertices {visible:.2f} px median, {visible95:.2f} px p95 (median of the "
-                 f"{len(p95s)} clips)" + "".join(f"; {clip.removeprefix('3D: ')}: {medians[clip]:.2f} / "
-                                                 f"{p95s[clip]:.2f} px" for clip in missed)])
+                 f"{len(p95s)} clips)" + "".join(f"; {'' if missed else 'the worst, '}"
+                                                 f"{clip.removeprefix('3D: ')}: {medians[clip]:.2f} / "
+                                                 f"{p95s[clip]:.2f} px" for clip in missed or worst)])
     recovered, recovered95 = (_kind_median(sweep, kinds, "3D synthetic",
                                            f"covered vertices {q} px 10 frames after the hand")
                               for q in ("median", "p95"))
