@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -66,8 +67,9 @@ def test_the_player_steps_slides_and_plays(scene):
     player._last = 0.0
     player._tick(0)
     assert scene.frame == 7
+    player._last = time.perf_counter()  # as if that frame had just been shown (drawing it may take > 1/fps)
     player._tick(0)
-    assert scene.frame == 7
+    assert scene.frame == 7, "a tick sooner than 1/fps after the last shows no new frame"
 
 
 def test_a_stereo_run_shows_its_3d_capture_coloured_by_reprojection_error(demo_run, tmp_path):
