@@ -1,7 +1,8 @@
 """The README's headline figures, from the benchmarks' kept results.
 
 Reads ``benchmarks/results/``: ``real_clips.json`` (bench_real_clips.py),
-``capture_sweep/results.json`` (bench_sweep.py), ``capture_speed.json``
+``real_probes.json`` (bench_real_probes.py), ``capture_sweep/results.json``
+(bench_sweep.py), ``capture_speed.json``
 (bench_capture_speed.py), ``mediapipe.json`` (bench_mediapipe.py) and
 ``batch_memory.json`` (bench_batch_memory.py), and writes the table between
 the README's ``bench:headline`` markers. The tests rebuild it from the same
@@ -24,6 +25,7 @@ SPEED_TARGET_MS = 10.0  # issue 14: the capture chain at 640x360, per-frame land
 def load_results() -> dict:
     """The results files this table is made of, by name."""
     return {"real": json.loads((RESULTS / "real_clips.json").read_text()),
+            "probes": json.loads((RESULTS / "real_probes.json").read_text()),
             "sweep": json.loads((RESULTS / "capture_sweep" / "results.json").read_text()),
             "speed": json.loads((RESULTS / "capture_speed.json").read_text()),
             "mediapipe": json.loads((RESULTS / "mediapipe.json").read_text()),
@@ -43,6 +45,19 @@ def _kind_median(sweep: dict, kinds: dict[str, str], kind: str, column: str) -> 
     return float(np.median(values)) if values else float("nan")
 
 
+def _probes_row(probes: dict) -> list[str]:
+    """The row of the harder copies of the real clips: the moved ones and those with an object."""
+    moved = [r for r in probes.values() if "object" not in r["probe"]]
+    covered = [r for r in probes.values() if "object" in r["probe"]]
+    over = sum(r["valid_over_bound"] for r in covered)
+    return ["real clips rolled to 45°, zoomed 0.65–1.4x, or with an object across the mouth (the issue's "
+            "bound on a valid frame: 7 % single_face, 12 % carphone)",
+            f"rolls and zooms: worst valid frame {100 * max(r['nme']['max'] for r in moved):.2f} %, "
+            f"{sum(r['valid_over_bound'] for r in moved)} valid frames over the bound; an object across "
+            f"the mouth: **{over} valid frames over the bound** (worst "
+            f"{100 * max(r['nme']['max'] for r in covered):.0f} %)"]
+
+
 def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
     """The headline table (see results_io)."""
     rows = []
@@ -56,6 +71,7 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
                      f"{100 * d['nme']['mean']:.2f} % mean, worst valid frame {100 * d['nme']['max']:.2f} % "
                      f"({100 * clip['landmarks68']['nme_mean']:.2f} %); the trackers disagree by "
                      f"{100 * d['trackers_nme']['mean']:.2f} %"])
+    rows.append(_probes_row(results["probes"]))
     from nodeflow.sweep import load_sweep
 
     sweep = results["sweep"]
