@@ -26,7 +26,7 @@ nodes:
   init:
     type: ASMInit
     params: {points: "${points}"}
-    inputs: {frame: src.frame, redetect: left.lost@prev}
+    inputs: {frame: src.frame, redetect: left.lost@prev, face: left.vertices@prev}
   left:
     include: capture_core.yaml
     with: {vertices: "${vertices}", anchor_debias: "${anchor_debias}", lam_at: 0}

@@ -18,7 +18,7 @@ nodes:
   init:
     type: ASMInit
     params: {points: "${points}"}
-    inputs: {frame: src.frame, redetect: capture.lost@prev}
+    inputs: {frame: src.frame, redetect: capture.lost@prev, face: capture.vertices@prev}
   capture:
     include: capture_core.yaml
     with: {vertices: "${vertices}"}

@@ -13,7 +13,18 @@ Variants (``variant``):
 
 With ``points`` set, any variant takes the first frame from that file.
 It runs on the first frame and whenever ``redetect`` is true (the tracking
-monitor's ``lost``, through a back edge) until a face is found. "No face" is
+monitor's ``lost``, through a back edge) until a face is found. With
+``face`` (the capture's valid vertices of the previous frame, a back edge)
+a re-detection within ``part_frames`` of the face's last valid frame refuses
+a box smaller than ``part_share`` of that face with its centre inside it:
+a part of the face just lost, not a face (an object over the mouth takes
+the face away, and the cascade finds one on an eye, whose fit scores like a
+face — single_face with a dark object across the mouth: valid frames at
+71 % NME), and a face whose fit finds more than ``max_covered`` of its
+landmarks covered: the new mesh's photometric reference would hold the
+cover, and its fit has the mouth on it (10–16 % NME while the object was
+there, 6.5 % after it left against the clean clip's 3.3 %). Those frames
+stay without a face until it is clear again. "No face" is
 a normal result (``found`` is false); a run in which no face was ever found
 ends with :class:`NoFaceError` (exit code 4).
 
@@ -39,7 +50,7 @@ from nodeflow_capture.asm.fit import best_fit, start_shape
 from nodeflow_capture.asm.model_file import DEFAULT_MODEL, ASMModel
 from nodeflow_capture.io.landmarks import read_landmarks
 from nodeflow_capture.markup import load_markup
-from nodeflow_capture.types import FRAME, POINTS, Frame
+from nodeflow_capture.types import FRAME, POINTS, VERTICES, Frame
 from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.cache import file_token
@@ -73,9 +84,20 @@ class ASMInit(Node):
         confirm_fallbacks: bool = Field(True, description="a second cascade must confirm rotated / profile "
                                         "detections (fewer false faces in video)")
         min_face: float = Field(0.15, gt=0, le=1, description="smallest face, share of the frame side")
+        part_share: float = Field(0.7, ge=0, le=1, description="a re-detection narrower than this share "
+                                  "of the face last seen (its vertices' width; a cascade's box of a "
+                                  "face is about 1.4 times it), its centre inside it, is a part of that "
+                                  "face and refused (0: none is)")
+        max_covered: float = Field(0.2, ge=0, le=1, description="a re-detection whose fit finds more than "
+                                   "this share of the landmarks covered (an object over the mouth) is "
+                                   "refused: a mesh made then would take the cover for the face (1: none is)")
+        part_frames: int = Field(90, ge=0, description="frames after the face's last valid frame during "
+                                 "which part_share and max_covered apply")
 
     frame = Input(FRAME, description="frames")
     redetect = Input(Value(bool), optional=True, description="look for the face again (back edge)")
+    face = Input(VERTICES, optional=True, description="the capture's valid vertices on the previous frame, "
+                 "px (back edge): the face a re-detection must not be a part of")
     points = Output(POINTS, description="feature points in markup order, px")
     landmarks = Output(LANDMARKS, description="the 68 iBUG landmarks, px (NaN when read from a markup file)")
     found = Output(Value(bool), description="whether a face was found (emitted when it looked)")
@@ -109,9 +131,16 @@ class ASMInit(Node):
     def reset(self) -> None:
         self._looking = True
         self._last_params: np.ndarray | None = None
+        self._face_box: np.ndarray | None = None
+        self._face_age = 0
 
-    def process(self, timestamp: int, frame: Frame, redetect: bool | None = None) -> dict[str, Any] | None:
+    def process(self, timestamp: int, frame: Frame, redetect: bool | None = None,
+                face: np.ndarray | None = None) -> dict[str, Any] | None:
         self.frames += 1
+        self._face_age += 1
+        if face is not None and np.isfinite(face).all() and len(face):
+            self._face_box = np.r_[np.min(face, axis=0), np.max(face, axis=0)]
+            self._face_age = 0
         if redetect:
             self._looking = True
         if not self._looking:
@@ -131,14 +160,31 @@ class ASMInit(Node):
         return {"points": points, "landmarks": full.astype(np.float32), "found": True, "score": score,
                 "ms": 1000 * (time.perf_counter() - t0)}
 
+    def _recently_lost(self) -> bool:
+        """Whether a face was seen valid within the last ``part_frames`` frames."""
+        return self._face_box is not None and self._face_age <= self.params.part_frames
+
+    def _part_of_face(self, detection) -> bool:
+        """Whether a detection is narrower than ``part_share`` of the face last seen (within
+        ``part_frames`` of it) and centred inside it."""
+        if not self._recently_lost():
+            return False
+        x0, y0, x1, y1 = self._face_box
+        cx, cy = detection.centre
+        inside = x0 <= cx <= x1 and y0 <= cy <= y1
+        return bool(inside and detection.width < self.params.part_share * (x1 - x0))
+
     def _detect_and_fit(self, frame: Frame) -> tuple[np.ndarray, float] | None:
-        candidates = self.detector.candidates(frame.gray_u8)
+        candidates = [d for d in self.detector.candidates(frame.gray_u8) if not self._part_of_face(d)]
         if not candidates:
             return None
         seed = self._last_params if self.params.seed_from_last else None
         if self.params.variant == "box":
             return start_shape(self.model, candidates[0], seed), float("nan")
         _, fit, _ = best_fit(self.model, frame.gray_u8, candidates, seed)
+        if self._recently_lost() and fit.covered is not None \
+                and float(np.mean(fit.covered > 0.5)) > self.params.max_covered:
+            return None
         self._last_params = fit.params
         return fit.points, fit.score
 

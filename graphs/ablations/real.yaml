@@ -13,7 +13,7 @@ nodes:
     params: {path: "${video}"}
   init:
     type: ASMInit
-    inputs: {frame: src.frame, redetect: capture.lost@prev}
+    inputs: {frame: src.frame, redetect: capture.lost@prev, face: capture.vertices@prev}
   capture:
     include: ../capture_core.yaml
     with: {anchor_debias: false}

@@ -88,3 +88,56 @@ def test_the_batch_cache_key_follows_the_model_file(tmp_path):
 
     # the search code is in the key
     assert "nodeflow_capture.asm.fit" in dict(module_closure("nodeflow_capture.asm_init"))
+
+
+def _seen(node: ASMInit, frame: Frame, box_scale: float) -> np.ndarray:
+    """Run ``node`` on ``frame`` (a face found), then show it the face as vertices spanning
+    ``box_scale`` times the landmarks' width about their centre (a valid capture), and ask again."""
+    first = node.process(0, frame)
+    centre = first["landmarks"].mean(axis=0)
+    half = box_scale * np.ptp(first["landmarks"][:, 0]) / 2
+    face = (centre + half * np.array([[-1, -1], [1, 1], [-1, 1], [1, -1]])).astype(np.float32)
+    assert node.process(1, frame, face=face) is None
+    return first["landmarks"]
+
+
+def test_a_redetection_smaller_than_the_face_just_lost_and_inside_it_is_refused():
+    """An object over the mouth takes the face away and a cascade finds one on an eye: that box is a
+    part of the lost face, not a face."""
+    node = _node()
+    _seen(node, _astronaut(), 3.0)  # the face seen was three times wider than what is found now
+    assert node.process(2, _astronaut(), redetect=True)["found"] is False
+    assert _node(part_share=0.0).process(0, _astronaut())["found"]
+    wide = _node(part_share=0.0)
+    _seen(wide, _astronaut(), 3.0)
+    assert wide.process(2, _astronaut(), redetect=True)["found"], "part_share 0 refuses none"
+    same = _node()
+    _seen(same, _astronaut(), 1.0)
+    assert same.process(2, _astronaut(), redetect=True)["found"], "the face itself is found again"
+    later = _node(part_frames=3)
+    _seen(later, _astronaut(), 3.0)
+    for t in range(2, 6):
+        later.process(t, _astronaut())  # no face given: frames since it was last seen
+    assert later.process(6, _astronaut(), redetect=True)["found"], "long after, a smaller face is a face"
+
+
+def _covered_mouth() -> Frame:
+    image = shipped_image(ASTRONAUT).copy()
+    out = _node().process(0, _astronaut())
+    mouth = out["landmarks"][48:68].mean(axis=0)
+    width = np.ptp(out["landmarks"][:, 0])
+    cv2.ellipse(image, (int(mouth[0]), int(mouth[1])), (int(0.25 * width), int(0.15 * width)), 0, 0, 360,
+                (40, 40, 40), -1)  # the face is still detected; its fit finds half the landmarks covered
+    return Frame(0, 0.0, image)
+
+
+def test_a_redetection_of_a_face_covered_for_the_most_part_waits_for_it_to_clear():
+    """A mesh made while an object covers the mouth would hold the object in its reference."""
+    node = _node()
+    _seen(node, _astronaut(), 1.0)
+    assert node.process(2, _covered_mouth(), redetect=True)["found"] is False
+    assert node.process(3, _astronaut())["found"], "still looking: found once the face is clear"
+    assert _node().process(0, _covered_mouth())["found"], "the first frame is taken as it is"
+    lenient = _node(max_covered=1.0)
+    _seen(lenient, _astronaut(), 1.0)
+    assert lenient.process(2, _covered_mouth(), redetect=True)["found"]
