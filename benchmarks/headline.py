@@ -54,7 +54,7 @@ def _probes_row(probes: dict) -> list[str]:
             "bound on a valid frame: 7 % single_face, 12 % carphone)",
             f"rolls and zooms: worst valid frame {100 * max(r['nme']['max'] for r in moved):.2f} %, "
             f"{sum(r['valid_over_bound'] for r in moved)} valid frames over the bound; an object across "
-            f"the mouth: **{over} valid frames over the bound** (worst "
+            f"the mouth: **{over} valid frame{'' if over == 1 else 's'} over the bound** (worst "
             f"{100 * max(r['nme']['max'] for r in covered):.0f} %)"]
 
 
