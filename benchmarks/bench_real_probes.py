@@ -22,18 +22,9 @@ import json
 import tempfile
 from pathlib import Path
 
-import cv2
 import numpy as np
-from nodeflow_capture.evaluation.probes import (
-    move_frame,
-    move_points,
-    occluder_centres,
-    occluder_texture,
-    paste_ellipse,
-    roll_zoom,
-)
+from nodeflow_capture.evaluation.probes import write_probe
 from nodeflow_capture.io.run_folder import METRICS_JSON
-from nodeflow_capture.io.video import VideoFile
 from nodeflow_capture.shared_data import shared_data_dir
 from results_io import DOCS, RESULTS, markdown_table, write_doc_tables, write_results
 from tqdm import tqdm
@@ -44,8 +35,6 @@ from nodeflow.threads import limit_threads
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS_JSON = RESULTS / "real_probes.json"
-TRACKERS = ("dlib", "mediapipe")
-POINT_ARRAYS = ("dlib_landmarks", "mediapipe_landmarks", "mediapipe_mesh468")
 BOUNDS = {"single_face.mp4": 0.07, "carphone_pristine.mp4": 0.12}
 """The issue's bound on a valid frame's NME per clip."""
 PROBES = [  # (clip, probe, kind, arguments)
@@ -63,54 +52,11 @@ PROBES = [  # (clip, probe, kind, arguments)
 ]
 
 
-def read_frames(path: Path) -> tuple[list[np.ndarray], float]:
-    """The BGR frames of a video and its frame rate."""
-    reader = cv2.VideoCapture(str(path))
-    fps = reader.get(cv2.CAP_PROP_FPS) or 30.0
-    frames = []
-    while True:
-        ok, image = reader.read()
-        if not ok:
-            break
-        frames.append(image)
-    reader.release()
-    return frames, fps
-
-
-def make_probe(video: Path, reference: Path, kind: str, args: dict, out: Path) -> tuple[Path, Path]:
-    """Write a probe of ``video`` and its ``reference`` into ``out``: (the .mp4, the .npz)."""
-    frames, fps = read_frames(video)
-    data = np.load(reference)
-    arrays = {k: data[k][:len(frames)].copy() for k in data.files}
-    frames = frames[:len(arrays["dlib_landmarks"])]
-    landmarks = np.nanmean(np.stack([arrays[f"{t}_landmarks"] for t in TRACKERS]), axis=0)  # (T, 68, 2)
-    h, w = frames[0].shape[:2]
-    if kind == "roll_zoom":
-        affines = roll_zoom(len(frames), landmarks[0].mean(axis=0), args["roll_deg"], args["zoom"])
-        frames = [move_frame(f, a) for f, a in zip(frames, affines, strict=True)]
-        for key in POINT_ARRAYS:
-            if key in arrays:
-                arrays[key] = np.stack([move_points(p, a) for p, a in zip(arrays[key], affines, strict=True)])
-    else:
-        size = float(np.linalg.norm(landmarks[0, 45] - landmarks[0, 36]))
-        tone = frames[0][int(landmarks[0, 29, 1]), int(landmarks[0, 29, 0])] if args["skin"] else None
-        texture = occluder_texture((h, w), tone)
-        centres = occluder_centres(landmarks[:, 48:68].mean(axis=1), size, 10, 25, 55)
-        frames = [paste_ellipse(f, c, (0.9 * size, 0.55 * size), texture)
-                  for f, c in zip(frames, centres, strict=True)]
-    movie = VideoFile(out / "probe.mp4", fps, (w, h))
-    for image in frames:
-        movie.write(image)
-    movie.close()
-    np.savez(out / "probe.npz", **arrays)
-    return out / "probe.mp4", out / "probe.npz"
-
-
 def measure(clip: str, name: str, kind: str, args: dict, data: Path) -> dict:
     """One probe's ``metrics.json`` summary and per-frame NME."""
     with tempfile.TemporaryDirectory() as tmp:
         reference = data / "reference" / Path(clip).with_suffix(".npz")
-        video, reference = make_probe(data / "video" / clip, reference, kind, args, Path(tmp))
+        video, reference = write_probe(data / "video" / clip, reference, kind, args, Path(tmp))
         folder = Path(tmp) / "run"
         graph = load_graph(ROOT / "graphs" / "ablations" / "real.yaml",
                            {"video": str(video), "reference": str(reference)}, [], folder)

@@ -6,13 +6,20 @@ about the face, so the references stay as true for the new frames as they
 were for the old (their points are moved exactly, the frames resampled); or
 it pastes an object across the mouth and keeps the references, which are
 where the face under it is. ``benchmarks/bench_real_probes.py`` runs the
-capture on them.
+capture on them (:func:`write_probe`).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import cv2
 import numpy as np
+from nodeflow_capture.io.video import VideoFile
+
+TRACKERS = ("dlib", "mediapipe")
+POINT_ARRAYS = ("dlib_landmarks", "mediapipe_landmarks", "mediapipe_mesh468")
+"""The reference arrays of points, moved with the frames."""
 
 
 def ramp(t: int, frames: int) -> float:
@@ -85,3 +92,52 @@ def occluder_texture(shape: tuple[int, int], tone: np.ndarray | None, seed: int 
     if tone is None:
         return (76.5 * noise).astype(np.uint8)
     return np.clip(np.asarray(tone, np.float64) * (0.85 + 0.3 * noise), 0, 255).astype(np.uint8)
+
+
+def read_frames(path: Path) -> tuple[list[np.ndarray], float]:
+    """The BGR frames of a video and its frame rate."""
+    reader = cv2.VideoCapture(str(path))
+    fps = reader.get(cv2.CAP_PROP_FPS) or 30.0
+    frames = []
+    while True:
+        ok, image = reader.read()
+        if not ok:
+            break
+        frames.append(image)
+    reader.release()
+    return frames, fps
+
+
+def write_probe(video: Path, reference: Path, kind: str, args: dict, out: Path) -> tuple[Path, Path]:
+    """Write a probe of ``video`` and its ``reference`` (.npz, :mod:`~nodeflow_capture.evaluation.reference`)
+    into the folder ``out``: (``probe.mp4``, H.264; ``probe.npz``).
+
+    ``kind`` ``roll_zoom`` (``args``: ``roll_deg``, ``zoom``, :func:`roll_zoom` about the first
+    frame's face) or ``occluder`` (``args``: ``skin``, bool: an ellipse 1.8 x 1.1 eye-corner
+    distances, :func:`occluder_texture`, across the mouth from frame 10 to 55).
+    """
+    frames, fps = read_frames(video)
+    data = np.load(reference)
+    arrays = {k: data[k][:len(frames)].copy() for k in data.files}
+    frames = frames[:len(arrays["dlib_landmarks"])]
+    landmarks = np.nanmean(np.stack([arrays[f"{t}_landmarks"] for t in TRACKERS]), axis=0)  # (T, 68, 2)
+    h, w = frames[0].shape[:2]
+    if kind == "roll_zoom":
+        affines = roll_zoom(len(frames), landmarks[0].mean(axis=0), args["roll_deg"], args["zoom"])
+        frames = [move_frame(f, a) for f, a in zip(frames, affines, strict=True)]
+        for key in POINT_ARRAYS:
+            if key in arrays:
+                arrays[key] = np.stack([move_points(p, a) for p, a in zip(arrays[key], affines, strict=True)])
+    else:
+        size = float(np.linalg.norm(landmarks[0, 45] - landmarks[0, 36]))
+        tone = frames[0][int(landmarks[0, 29, 1]), int(landmarks[0, 29, 0])] if args["skin"] else None
+        texture = occluder_texture((h, w), tone)
+        centres = occluder_centres(landmarks[:, 48:68].mean(axis=1), size, 10, 25, 55)
+        frames = [paste_ellipse(f, c, (0.9 * size, 0.55 * size), texture)
+                  for f, c in zip(frames, centres, strict=True)]
+    movie = VideoFile(out / "probe.mp4", fps, (w, h))
+    for image in frames:
+        movie.write(image)
+    movie.close()
+    np.savez(out / "probe.npz", **arrays)
+    return out / "probe.mp4", out / "probe.npz"

@@ -138,3 +138,20 @@ def test_a_shifted_start_is_back_on_the_face_within_a_few_frames(shared_data, tm
     nme = score_run(out, reference).capture
     assert nme[0] > 0.13
     assert np.nanmax(nme[5:]) < 0.06, np.round(nme[:10], 3)
+
+
+def test_an_object_across_the_mouth_leaves_no_valid_frame_off_the_face(shared_data, tmp_path):
+    """single_face with a dark ellipse over its mouth (frames 10-55): the face may be lost while it is
+    there, but no frame is valid with the mesh off the face — a re-detection on the covered face
+    finds a "face" on an eye (kept valid at 71 % NME before ASMInit refused parts of the lost face)."""
+    from nodeflow_capture.evaluation.probes import write_probe
+
+    video, reference = write_probe(shared_data / "video" / "single_face.mp4",
+                                   shared_data / "reference" / "single_face.npz", "occluder", {"skin": False},
+                                   tmp_path)
+    out = tmp_path / "run"
+    code = main(["run", str(GRAPHS / "ablations" / "real.yaml"), "-i", f"video={video}", "-i",
+                 f"reference={reference}", "-o", str(out), "--no-progress"])
+    assert code == 0
+    nme = [v for v in json.loads((out / "metrics.json").read_text())["per_frame_nme"] if v is not None]
+    assert len(nme) >= 40 and max(nme) < 0.07, f"{len(nme)} valid frames, the worst at {max(nme):.3f}"
