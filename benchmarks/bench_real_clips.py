@@ -28,7 +28,7 @@ from nodeflow_capture.evaluation.reference import load_reference, score_landmark
 from nodeflow_capture.io.landmarks import read_openface_csv
 from nodeflow_capture.io.run_folder import CAPTURE_NPZ, LANDMARKS68_CSV, METRICS_JSON, OVERLAY_MP4
 from nodeflow_capture.shared_data import shared_data_dir
-from results_io import DOCS, RESULTS, markdown_table, write_doc_tables, write_results
+from results_io import DOCS, RESULTS, markdown_table, save_figure, write_doc_tables, write_results
 
 from nodeflow.graph import load_graph
 from nodeflow.runs import run_graph
@@ -141,10 +141,7 @@ def plot(results: dict, path: Path) -> None:
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main() -> None:

@@ -26,7 +26,7 @@ import numpy as np
 from nodeflow_capture.evaluation.probes import write_probe
 from nodeflow_capture.io.run_folder import METRICS_JSON
 from nodeflow_capture.shared_data import shared_data_dir
-from results_io import DOCS, RESULTS, markdown_table, write_doc_tables, write_results
+from results_io import DOCS, RESULTS, markdown_table, save_figure, write_doc_tables, write_results
 from tqdm import tqdm
 
 from nodeflow.graph import load_graph
@@ -109,10 +109,7 @@ def plot(results: dict, path: Path) -> None:
         ax.axhline(100 * BOUNDS[clip], color="0.3", ls="--", lw=1, label="the issue's bound on a valid frame")
         ax.set(title=clip, xlabel="frame", ylabel="NME, %", yscale="log")
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main() -> None:

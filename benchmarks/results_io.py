@@ -66,3 +66,13 @@ def write_doc_tables(tables: dict[str, tuple[str, str]]) -> None:
     """:func:`write_doc_table` for every ``name -> (page, table)``."""
     for name, (page, table) in tables.items():
         write_doc_table(page, name, table)
+
+
+def save_figure(fig: Any, path: Path) -> None:
+    """Lay out a matplotlib figure, write it to ``path``, close it and say so."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    print(f"wrote {path}")
