@@ -66,7 +66,8 @@ def measure(clip: str, name: str, kind: str, args: dict, data: Path) -> dict:
         metrics = json.loads((folder / METRICS_JSON).read_text())
     per_frame = [None if v is None else float(v) for v in metrics["per_frame_nme"]]
     bound = BOUNDS[clip]
-    return {"clip": clip, "probe": name, "frames": metrics["frames"], "valid_share": metrics["valid_share"],
+    return {"clip": clip, "probe": name, "kind": kind, "frames": metrics["frames"],
+            "valid_share": metrics["valid_share"],
             "folded_valid_frames": metrics["folded_valid_frames"], "nme": metrics["nme"],
             "trackers_nme": metrics["trackers_nme"]["mean"], "bound": bound,
             "valid_over_bound": int(sum(v is not None and v > bound for v in per_frame)),

@@ -47,8 +47,8 @@ def _kind_median(sweep: dict, kinds: dict[str, str], kind: str, column: str) -> 
 
 def _probes_row(probes: dict) -> list[str]:
     """The row of the harder copies of the real clips: the moved ones and those with an object."""
-    moved = [r for r in probes.values() if "object" not in r["probe"]]
-    covered = [r for r in probes.values() if "object" in r["probe"]]
+    moved = [r for r in probes.values() if r["kind"] == "roll_zoom"]
+    covered = [r for r in probes.values() if r["kind"] == "occluder"]
     over = sum(r["valid_over_bound"] for r in covered)
     return ["real clips rolled to 45°, zoomed 0.65–1.4x, or with an object across the mouth (the issue's "
             "bound on a valid frame: 7 % single_face, 12 % carphone)",

@@ -160,14 +160,14 @@ class ASMInit(Node):
         return {"points": points, "landmarks": full.astype(np.float32), "found": True, "score": score,
                 "ms": 1000 * (time.perf_counter() - t0)}
 
-    def _recently_lost(self) -> bool:
+    def _face_seen_recently(self) -> bool:
         """Whether a face was seen valid within the last ``part_frames`` frames."""
         return self._face_box is not None and self._face_age <= self.params.part_frames
 
     def _part_of_face(self, detection) -> bool:
         """Whether a detection is narrower than ``part_share`` of the face last seen (within
         ``part_frames`` of it) and centred inside it."""
-        if not self._recently_lost():
+        if not self._face_seen_recently():
             return False
         x0, y0, x1, y1 = self._face_box
         cx, cy = detection.centre
@@ -182,7 +182,7 @@ class ASMInit(Node):
         if self.params.variant == "box":
             return start_shape(self.model, candidates[0], seed), float("nan")
         _, fit, _ = best_fit(self.model, frame.gray_u8, candidates, seed)
-        if self._recently_lost() and fit.covered is not None \
+        if self._face_seen_recently() and fit.covered is not None \
                 and float(np.mean(fit.covered > 0.5)) > self.params.max_covered:
             return None
         self._last_params = fit.params

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from nodeflow_capture.evaluation.reference import load_reference
 from nodeflow_capture.io.video import VideoFile
 
-TRACKERS = ("dlib", "mediapipe")
 POINT_ARRAYS = ("dlib_landmarks", "mediapipe_landmarks", "mediapipe_mesh468")
 """The reference arrays of points, moved with the frames."""
 
@@ -120,7 +120,7 @@ def write_probe(video: Path, reference: Path, kind: str, args: dict, out: Path) 
     data = np.load(reference)
     arrays = {k: data[k][:len(frames)].copy() for k in data.files}
     frames = frames[:len(arrays["dlib_landmarks"])]
-    landmarks = np.nanmean(np.stack([arrays[f"{t}_landmarks"] for t in TRACKERS]), axis=0)  # (T, 68, 2)
+    landmarks = load_reference(reference).mean()[:len(frames)]  # (T, 68, 2)
     h, w = frames[0].shape[:2]
     if kind == "roll_zoom":
         affines = roll_zoom(len(frames), landmarks[0].mean(axis=0), args["roll_deg"], args["zoom"])
