@@ -175,7 +175,7 @@ class BatchRunner:
                             streams.pop(ref, None)
         except BaseException as exc:
             try:
-                shut_down(self.run_context, opened, exc)
+                shut_down(self.run_context, opened, exc, started=bool(all_ts))
             finally:
                 self.profiler.finish()
             raise

@@ -257,8 +257,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _say(args, line)
     for line in written_lines(outcome.written, out_dir):
         _say(args, line)
+    by_reason: dict[str, list[Path]] = {}
     for path, why in outcome.discarded:
-        print(f"not written: {path} ({why})", file=sys.stderr)
+        by_reason.setdefault(why, []).append(path)
+    for why, paths in by_reason.items():
+        print(f"not written: {', '.join(map(str, paths))} ({why})", file=sys.stderr)
     _say(args, f"manifest: {out_dir / 'manifest.json'}")
     if outcome.error:
         print(f"error: {outcome.error}", file=sys.stderr)

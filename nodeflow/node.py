@@ -135,13 +135,19 @@ class RunContext:
         """Record that node ``owner`` failed: its files are discarded at :meth:`commit`."""
         self.failed.setdefault(owner, reason)
 
-    def commit(self) -> None:
-        """Rename the complete partial files to their names; remove those of failed nodes."""
+    def commit(self, discard: str | None = None) -> None:
+        """Rename the complete partial files to their names; remove those of failed nodes.
+
+        ``discard``: remove every file, with this reason (a run that failed
+        before its first timestamp holds no result, only headers).
+        """
         for final, (partial, owner) in list(self.pending.items()):
-            if owner is not None and owner in self.failed:
+            failed = owner is not None and owner in self.failed
+            if discard is not None or failed:
                 if partial.exists():
                     partial.unlink()
-                self.discarded.append((final, f"node '{owner}' failed: {self.failed[owner]}"))
+                self.discarded.append((final, discard if discard is not None else
+                                       f"node '{owner}' failed: {self.failed[owner]}"))
             elif partial.exists():
                 os.replace(partial, final)
                 if final not in self.written:

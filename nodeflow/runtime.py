@@ -89,11 +89,15 @@ def close_nodes(instances: Iterable[Node], raise_first: bool) -> None:
         raise failures[0]
 
 
-def shut_down(run: RunContext, opened: list[Node], error: BaseException | None) -> None:
+def shut_down(run: RunContext, opened: list[Node], error: BaseException | None,
+              started: bool = True) -> None:
     """Close the opened nodes and commit the run's files, with signals held off.
 
     ``error`` is what ended the run early (None when it finished): a failed
-    node's files are discarded, and close errors give way to it.
+    node's files are discarded, and close errors give way to it. ``started``:
+    whether the run got through a timestamp; a run that failed before (a
+    missing video, a node that cannot open) leaves no file but its manifest —
+    its writers would hold headers only.
     """
     with finalising():
         if isinstance(error, NodeFailed):
@@ -101,7 +105,7 @@ def shut_down(run: RunContext, opened: list[Node], error: BaseException | None) 
         try:
             close_nodes(opened, raise_first=error is None)
         finally:
-            run.commit()
+            run.commit(None if started or error is None else "the run failed before its first frame")
 
 
 def slot_map(graph: CompiledGraph) -> dict[tuple[str, str], int]:

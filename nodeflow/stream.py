@@ -142,6 +142,6 @@ class StreamRunner:
         for feed in self.feeds:
             feed.stop()
         try:
-            shut_down(self.run_context, self.opened, error)
+            shut_down(self.run_context, self.opened, error, started=self.timestamps_done > 0)
         finally:
             self.profiler.finish()

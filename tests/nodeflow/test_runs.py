@@ -53,6 +53,43 @@ def test_failed_run_keeps_what_was_written(load, write, tmp_path):
     assert len((out / "rows.csv").read_text().splitlines()) == 1 + 5
 
 
+def test_a_run_failing_at_its_first_timestamp_leaves_only_its_manifest(load, write, tmp_path):
+    out = tmp_path / "out"
+    graph = load(write(GRAPH), inputs={"fail_at": 0}, out_dir=out)
+    outcome = run_graph(graph, out, progress=False)
+    assert outcome.status == "failed" and "timestamp 0" in outcome.error
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["manifest.json"]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["outputs"] == []
+    assert manifest["discarded"] == [{"file": "rows.csv", "reason": "the run failed before its first frame"}]
+
+
+def test_a_node_failing_to_open_leaves_no_header_only_files(load, write, tmp_path, registry):
+    from nodeflow.stdlib import CsvWriter
+
+    class UnopenableWriter(CsvWriter):
+        """A writer whose folder cannot be written (it opens after the others: downstream of a step)."""
+
+        def open(self):
+            raise PermissionError("no write permission")
+
+    registry.register(UnopenableWriter)
+    text = """
+        nodes:
+          src: {type: Counter, params: {count: 20}}
+          csv: {type: CsvWriter, params: {path: rows.csv}, inputs: {x: src.value}}
+          npz: {type: NpzWriter, params: {path: rows.npz}, inputs: {x: src.value}}
+          step: {type: FailAt, params: {at: 1000}, inputs: {x: src.value}}
+          bad: {type: UnopenableWriter, params: {path: bad.csv}, inputs: {x: step.y}}
+    """
+    out = tmp_path / "out"
+    outcome = run_graph(load(write(text), out_dir=out), out, progress=False)
+    assert outcome.status == "failed" and "no write permission" in outcome.error
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["manifest.json"]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["outputs"] == [] and [d["file"] for d in manifest["discarded"]] == ["rows.csv"]
+
+
 def test_many_clips_a_failing_clip_does_not_stop_the_others(write, tmp_path, registry):
     path = write(GRAPH)
     results, code = run_many(path, "fail_at", [1000, 3, 1000], tmp_path / "many",
