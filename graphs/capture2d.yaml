@@ -1,6 +1,7 @@
 # Monocular capture of any clip: the face's landmarks are found on the first
 # frame by the Active Shape Model (or read from a file), tracked, declared lost when tracking
-# fails, and re-detected until it comes back.
+# fails, and re-detected until it comes back; the written mesh is placed by the
+# running mean offset of the per-frame landmark fit (LandmarkFusion).
 #   nodeflow run graphs/capture2d.yaml -i video=CLIP.mp4 [-i points=FIRST.pts] -o OUT
 name: capture2d
 description: video -> tracked face mesh (capture.npz, capture.csv, overlay.mp4, metrics.json)
@@ -21,20 +22,26 @@ nodes:
     include: capture_core.yaml
     with: {vertices: "${vertices}", anchor_debias: "${anchor_debias}"}
     inputs: {frame: src.frame, init: init.points}
+  fusion:
+    type: LandmarkFusion
+    params: {debias: "${anchor_debias}"}
+    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices, anchor: capture.landmark_fit,
+             anchor_confidence: capture.landmark_confidence, visibility: capture.visibility}
   metrics:
     type: Metrics
-    inputs: {mesh: capture.mesh@latest, vertices: capture.vertices}
+    inputs: {mesh: capture.mesh@latest, vertices: fusion.fused}
   out:
     type: CaptureWriter
-    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: fusion.fused,
              confidence: capture.confidence, visibility: capture.visibility, anchor: capture.landmark_fit,
              reason: capture.lost_reason}
   landmarks:
     type: Landmarks68Writer
-    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: fusion.fused,
              landmarks: init.landmarks@latest, confidence: capture.confidence}
 outputs:
-  vertices: capture.vertices
+  vertices: fusion.fused
+  tracked_vertices: capture.vertices
   mesh: capture.mesh
   valid: capture.valid
   feature_points: capture.feature_points

@@ -77,3 +77,4 @@ outputs:
   pf_points: pf.points
   visibility: lm.visibility
   landmark_fit: anchor.anchor
+  landmark_confidence: anchor.confidence

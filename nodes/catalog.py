@@ -9,6 +9,7 @@ from nodeflow_capture.delaunay import Delaunay
 from nodeflow_capture.feature_vertices import FeatureVertices
 from nodeflow_capture.head_target import HeadTarget
 from nodeflow_capture.landmark_anchor import LandmarkAnchor
+from nodeflow_capture.landmark_fusion import LandmarkFusion
 from nodeflow_capture.landmarks68_writer import Landmarks68Writer
 from nodeflow_capture.landmarks_file import LandmarksFile
 from nodeflow_capture.laplacian_init import LaplacianInit
@@ -40,5 +41,5 @@ __nodeflow_nodes__ = [
     LKVertexTracker, FeatureVertices, TrackingMonitor, Metrics, ReferenceMetrics, CaptureWriter,
     CartoonTarget, HeadTarget, RBFRetarget, Render2D, Deform3D, Render3D, RetargetWriter,
     Mesh3DWriter, SideBySide, SyntheticStereo, StereoMatch, Triangulate, Metrics3D,
-    Landmarks68Writer,
+    Landmarks68Writer, LandmarkFusion,
 ]

@@ -83,6 +83,8 @@ variants:
     set: [capture/lm.parallax=0]
   "LM smoothness as stiff under a hand as elsewhere (covered vertices bend freely)":
     set: [capture/lm.covered_stiffness=0]
+  "no landmark fusion (the mesh as tracked, its first frame's landmark error kept; real clips)":
+    inputs: {fusion: 0}
 report:
   file: metrics.json
   columns:

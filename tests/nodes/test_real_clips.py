@@ -155,3 +155,18 @@ def test_an_object_across_the_mouth_leaves_no_valid_frame_off_the_face(shared_da
     assert code == 0
     nme = [v for v in json.loads((out / "metrics.json").read_text())["per_frame_nme"] if v is not None]
     assert len(nme) >= 40 and max(nme) < 0.07, f"{len(nme)} valid frames, the worst at {max(nme):.3f}"
+
+
+def test_the_landmark_fusion_places_the_mesh_nearer_the_references(shared_data, tmp_path):
+    """The tracked mesh keeps the first frame's landmark error; the fused one (LandmarkFusion, the
+    running mean offset of the per-frame fit) loses most of it (single_face: 3.27 -> 2.74 % NME)."""
+    nme = {}
+    for rate in ("0", "0.2"):
+        out = tmp_path / rate
+        code = main(["run", str(GRAPHS / "ablations" / "real.yaml"),
+                     "-i", f"video={shared_data / 'video' / 'single_face.mp4'}",
+                     "-i", f"reference={shared_data / 'reference' / 'single_face.npz'}",
+                     "-i", f"fusion={rate}", "-o", str(out), "--no-progress"])
+        assert code == 0
+        nme[rate] = json.loads((out / "metrics.json").read_text())["nme"]["mean"]
+    assert nme["0.2"] < 0.9 * nme["0"], nme
