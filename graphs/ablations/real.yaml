@@ -1,6 +1,7 @@
 # One real clip through the capture (ASM on the first frame and on re-detection,
-# capture_core, LandmarkFusion as in capture2d.yaml), scored against the reference trackers' landmarks of the clip:
-# the real-clip kind of graphs/ablations/capture_sweep.yaml.
+# capture_core, LandmarkFusion as in capture2d.yaml), scored against the
+# reference trackers' landmarks of the clip: the real-clip kind of
+# graphs/ablations/capture_sweep.yaml.
 #   nodeflow run graphs/ablations/real.yaml -i video=CLIP.mp4 -i reference=CLIP.npz -o OUT
 name: ablation_real
 description: a real clip -> ASMInit + capture_core -> NME against reference landmarks (metrics.json)
