@@ -37,8 +37,11 @@ nodes:
              reason: capture.lost_reason}
   landmarks:
     type: Landmarks68Writer
-    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: fusion.fused,
-             landmarks: init.landmarks@latest, confidence: capture.confidence}
+    params: {debias: "${anchor_debias}"}
+    inputs: {frame: src.frame, mesh: capture.mesh@latest, vertices: capture.vertices,
+             landmarks: init.landmarks@latest, confidence: capture.confidence,
+             fit: capture.landmark_fit68, fit_confidence: capture.landmark_fit68_confidence,
+             visibility: capture.visibility}
 outputs:
   vertices: fusion.fused
   tracked_vertices: capture.vertices

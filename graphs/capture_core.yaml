@@ -78,3 +78,5 @@ outputs:
   visibility: lm.visibility
   landmark_fit: anchor.anchor
   landmark_confidence: anchor.confidence
+  landmark_fit68: anchor.fit68
+  landmark_fit68_confidence: anchor.fit68_confidence

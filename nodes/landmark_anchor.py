@@ -53,7 +53,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nodeflow.cache import file_token
 from nodeflow.node import Node
-from nodeflow.ports import Input, Output, Value
+from nodeflow.ports import Array, Input, Output, Value
+
+JAW68 = slice(0, 17)
+"""The jaw line of the iBUG 68 landmarks: the fit's contour."""
 
 
 class LandmarkAnchor(Node):
@@ -96,6 +99,10 @@ class LandmarkAnchor(Node):
                    "face; large off one); 0 for init points")
     point_scores = Output(CONFIDENCE, description="the same per point (H,): high where a point's patch "
                           "does not look like its landmark (covered, or the fit off it); 0 for init points")
+    fit68 = Output(Array((68, 2), "float32"), description="the fit's 68 iBUG landmarks, px (the anchor is "
+                   "their selection; not debiased); none on init frames")
+    fit68_confidence = Output(CONFIDENCE, description="per landmark (68,), 0..1: the jaw (0-16) as the "
+                              "contour points, covered landmarks hardly at all")
     ms = Output(Value(float), description="time taken by the fit, ms")
 
     def open(self) -> None:
@@ -146,10 +153,14 @@ class LandmarkAnchor(Node):
         0.37 / 3.86 → 0.35 / 3.48 px, its covered vertices 10 frames after it
         0.44 / 1.77 → 0.29 / 1.42, the head turn's 1.41 → 1.34 p95.
         """
-        turn = max(abs(self._turn(p)) for p in ([points] if fit is None else [points, fit]))
         out = np.ones(len(points), np.float32)
-        out[self._contour] = self.params.contour_confidence / (1.0 + (turn / self.params.turn_scale) ** 4)
+        out[self._contour] = self._contour_confidence(points, fit)
         return out
+
+    def _contour_confidence(self, points: np.ndarray, fit: np.ndarray | None = None) -> float:
+        """The contour points' confidence of :meth:`_confidence`."""
+        turn = max(abs(self._turn(p)) for p in ([points] if fit is None else [points, fit]))
+        return self.params.contour_confidence / (1.0 + (turn / self.params.turn_scale) ** 4)
 
     def _turn(self, points: np.ndarray) -> float:
         """The nose tip's offset along the eye line over the outer eye corners' distance (H, 2) → float."""
@@ -219,8 +230,12 @@ class LandmarkAnchor(Node):
                 fit, anchor = checked
         self._previous = anchor
         confidence = self._confidence(np.asarray(points, np.float64), anchor)
+        confidence68 = np.ones(len(fit.points), np.float32)
+        confidence68[JAW68] = self._contour_confidence(np.asarray(points, np.float64), anchor)
         if fit.covered is not None:
             confidence *= (1 - self._selection @ fit.covered).astype(np.float32)
+            confidence68 *= (1 - fit.covered).astype(np.float32)
         return {"anchor": anchor.astype(np.float32), "score": float(fit.score),
                 "point_scores": (self._selection @ fit.point_scores).astype(np.float32),
-                "confidence": confidence, "ms": 1000 * (time.perf_counter() - t0)}
+                "confidence": confidence, "fit68": fit.points.astype(np.float32),
+                "fit68_confidence": confidence68, "ms": 1000 * (time.perf_counter() - t0)}

@@ -7,6 +7,15 @@ written for OpenFace's output read a capture directly::
 
     frame, timestamp, confidence, success, x_0, ..., x_67, y_0, ..., y_67
 
+With ``fit`` (LandmarkAnchor's per-frame 68-landmark fit) the carried
+landmarks are moved by the running mean of the fit's offset from them, as
+LandmarkFusion moves the mesh (:mod:`nodeflow_capture.capture.fusion`: per
+landmark, in the face's own frame): the detection's placement of each
+landmark lasts no longer than the fit's disagreement with it — on
+single_face the 24 landmarks that are not capture points were 5.5 % off
+(NME, against the reference trackers) as carried and 2.3 % in the fit. Feed it
+the tracked vertices (not LandmarkFusion's), so no offset is taken twice.
+
 ``frame`` counts from 1 as OpenFace's does; ``timestamp`` is in seconds;
 ``confidence`` is the mean tracking confidence of the feature points (0..1);
 ``success`` is 1 on valid frames; coordinates are pixels, ``nan`` where the
@@ -16,7 +25,9 @@ each valid frame's landmarks are also written as an iBUG ``.pts`` file.
 YAML::
 
     landmarks: {type: Landmarks68Writer, inputs: {frame: src.frame, mesh: capture.mesh@latest,
-                vertices: capture.vertices, landmarks: init.landmarks@latest}}
+                vertices: capture.vertices, landmarks: init.landmarks@latest,
+                fit: capture.landmark_fit68, fit_confidence: capture.landmark_fit68_confidence,
+                visibility: capture.visibility}}
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ import csv
 from pathlib import Path
 
 import numpy as np
+from nodeflow_capture.capture.fusion import offsets_at, update_offsets
 from nodeflow_capture.capture.landmark_map import LandmarkMap, carry, map_points
 from nodeflow_capture.io.landmarks import write_pts
 from nodeflow_capture.io.run_folder import LANDMARKS68_CSV
@@ -49,6 +61,12 @@ class Landmarks68Writer(Node):
         pts_dir: str | None = Field(None, description="folder of per-frame .pts files (null: none)")
         reach: float = Field(0.3, gt=0, description="landmarks farther from the mesh than this share of "
                                                      "its RMS radius are not carried (nan)")
+        rate: float = Field(0.2, ge=0, le=1, description="with fit: share of this frame's offset taken into "
+                            "each landmark's running mean (0: the landmarks as carried)")
+        covered_below: float = Field(0.25, gt=0, le=1, description="with fit and visibility: landmarks on "
+                                     "less visible triangles update their mean in proportion")
+        debias: bool = Field(False, description="the detection's landmarks are the convention (a user's "
+                             "points): write them as carried")
 
     frame = Input(FRAME, description="every frame (frames without vertices are unsuccessful)")
     mesh = Input(MESH, optional=True, description="the capture mesh (hold it with @latest)")
@@ -56,6 +74,10 @@ class Landmarks68Writer(Node):
     landmarks = Input(Array((68, 2), "float32"), optional=True,
                       description="the 68 landmarks of the latest detection (hold it with @latest), px")
     confidence = Input(CONFIDENCE, optional=True, description="per-feature-point tracking confidence")
+    fit = Input(Array((68, 2), "float32"), optional=True,
+                description="the per-frame 68-landmark fit (LandmarkAnchor.fit68), px")
+    fit_confidence = Input(CONFIDENCE, optional=True, description="its confidence per landmark, 0..1")
+    visibility = Input(CONFIDENCE, optional=True, description="per-vertex visibility, 0..1 (LMMeshTracker)")
 
     def open(self) -> None:
         self._file = self.run.output_path(self.params.csv).open("w", newline="")
@@ -65,11 +87,16 @@ class Landmarks68Writer(Node):
 
     def process(self, timestamp: int, frame: Frame, mesh: Mesh | None = None,
                 vertices: np.ndarray | None = None, landmarks: np.ndarray | None = None,
-                confidence: np.ndarray | None = None) -> None:
+                confidence: np.ndarray | None = None, fit: np.ndarray | None = None,
+                fit_confidence: np.ndarray | None = None, visibility: np.ndarray | None = None) -> None:
         if mesh is not None and landmarks is not None and (self._map is None or self._map[0] is not mesh):
             self._map = (mesh, map_points(mesh.vertices, mesh.triangles, landmarks, self.params.reach))
+            self._shape = carry(self._map[1], mesh.vertices, mesh.triangles)
+            self._mean = np.zeros(68, complex)
         valid = vertices is not None and self._map is not None
         points = carry(self._map[1], vertices, self._map[0].triangles) if valid else np.full((68, 2), np.nan)
+        if valid and self.params.rate > 0 and not self.params.debias:
+            points = self._fused(points, fit, fit_confidence, visibility)
         score = float(np.mean(confidence)) if valid and confidence is not None else float(valid)
         self._csv.writerow([frame.index + 1, f"{frame.time_s:.6f}", f"{score:.3f}", int(valid),
                             *(_cell(v) for v in points[:, 0]), *(_cell(v) for v in points[:, 1])])
@@ -77,6 +104,29 @@ class Landmarks68Writer(Node):
         if valid and self.params.pts_dir:
             name = Path(self.params.pts_dir) / f"frame_{frame.index:05d}.pts"
             write_pts(self.run.output_path(name), points)
+
+    def _fused(self, points: np.ndarray, fit: np.ndarray | None, fit_confidence: np.ndarray | None,
+               visibility: np.ndarray | None) -> np.ndarray:
+        """(68, 2) the carried ``points`` moved by the running mean offsets, this frame's ``fit`` taken in."""
+        mesh, landmark_map = self._map
+        carried = landmark_map.carried
+        if carried.sum() < 3:
+            return points
+        if fit is not None and len(fit) == 68:
+            estimate = np.asarray(fit, np.float64)
+            trust = np.isfinite(estimate).all(axis=1).astype(np.float64)
+            estimate = np.where(trust[:, None] > 0, estimate, points)
+            if fit_confidence is not None and len(fit_confidence) == 68:
+                trust *= np.clip(np.asarray(fit_confidence, np.float64), 0.0, 1.0)
+            if visibility is not None and len(visibility) == mesh.n_vertices:
+                tri = np.maximum(landmark_map.triangle, 0)
+                seen = np.asarray(visibility, np.float64)[mesh.triangles[tri]].mean(axis=1)
+                trust *= np.clip(seen / self.params.covered_below, 0.0, 1.0)
+            self._mean[carried] = update_offsets(self._mean[carried], points[carried], estimate[carried],
+                                                 self._shape[carried], trust[carried], self.params.rate)
+        out = points.copy()
+        out[carried] += offsets_at(self._mean[carried], points[carried], self._shape[carried])
+        return out
 
     def close(self) -> None:
         self._file.close()

@@ -47,6 +47,20 @@ def test_the_fit_finds_the_face_from_a_shifted_and_scaled_start(clip):
     assert out["score"] < 1.2
 
 
+def test_the_fit_s_68_landmarks_come_with_the_anchor_the_jaw_trusted_as_the_contour(clip):
+    markup = load_markup("capture44")
+    node = _anchor()
+    node.process(0, frame=clip[0]["frame"], init=markup.select(clip[0]["landmarks"]))
+    out = node.process(1, frame=clip[1]["frame"], points=markup.select(clip[1]["landmarks"]))
+    assert out["fit68"].shape == (68, 2) and out["fit68_confidence"].shape == (68,)
+    np.testing.assert_allclose(markup.select(out["fit68"]), out["anchor"], atol=1e-3)
+    iod = np.linalg.norm(clip[1]["landmarks"][36] - clip[1]["landmarks"][45])
+    assert np.linalg.norm(out["fit68"] - clip[1]["landmarks"], axis=1).mean() < 0.1 * iod
+    contour = out["confidence"][np.array([g == "jaw" for g in markup.group_of_points()])]
+    assert np.all(out["fit68_confidence"][:17] <= contour.max() + 1e-6)
+    assert out["fit68_confidence"][17:].mean() > out["fit68_confidence"][:17].mean()
+
+
 def test_init_points_are_the_anchor_and_debias_keeps_their_offset(clip):
     markup = load_markup("capture44")
     init = markup.select(clip[0]["landmarks"]) + np.float32([3.0, 0.0])
