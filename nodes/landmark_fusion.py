@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 from nodeflow_capture.capture.folds import limit_step
-from nodeflow_capture.capture.fusion import offsets_at, update_offsets
+from nodeflow_capture.capture.fusion import fuse, trust
 from nodeflow_capture.capture.harmonic import HarmonicSolver
 from nodeflow_capture.geometry import signed_areas
 from nodeflow_capture.types import CONFIDENCE, MESH, POINTS, VERTICES, Mesh
@@ -84,15 +84,11 @@ class LandmarkFusion(Node):
             self._solver = HarmonicSolver(mesh)
             self._areas = signed_areas(mesh.vertices, mesh.triangles)
         x = np.asarray(vertices, np.float64)
-        points = x[fi]
-        if anchor is not None and len(anchor) == len(fi):
-            trust = np.ones(len(fi))
-            if anchor_confidence is not None and len(anchor_confidence) == len(fi):
-                trust = np.clip(np.asarray(anchor_confidence, np.float64), 0.0, 1.0)
-            if visibility is not None and len(visibility) == mesh.n_vertices:
-                trust = trust * np.clip(np.asarray(visibility, np.float64)[fi] / p.covered_below, 0.0, 1.0)
-            self._mean = update_offsets(self._mean, points, np.asarray(anchor, np.float64), self._shape,
-                                        trust, p.rate)
-        move = self._solver.displacement(offsets_at(self._mean, points, self._shape))
+        estimate = np.asarray(anchor, np.float64) if anchor is not None and len(anchor) == len(fi) else None
+        seen = np.asarray(visibility)[fi] if visibility is not None and len(visibility) == mesh.n_vertices \
+            else None
+        self._mean, offsets = fuse(self._mean, x[fi], estimate, self._shape,
+                                   trust(len(fi), anchor_confidence, seen, p.covered_below), p.rate)
+        move = self._solver.displacement(offsets)
         move = limit_step(x, move, mesh.triangles, self._areas)
         return {"fused": (x + move).astype(np.float32)}

@@ -36,7 +36,7 @@ import csv
 from pathlib import Path
 
 import numpy as np
-from nodeflow_capture.capture.fusion import offsets_at, update_offsets
+from nodeflow_capture.capture.fusion import fuse, trust
 from nodeflow_capture.capture.landmark_map import LandmarkMap, carry, map_points
 from nodeflow_capture.io.landmarks import write_pts
 from nodeflow_capture.io.run_folder import LANDMARKS68_CSV
@@ -112,20 +112,21 @@ class Landmarks68Writer(Node):
         carried = landmark_map.carried
         if carried.sum() < 3:
             return points
+        estimate = seen = None
+        weight = np.ones(68)
         if fit is not None and len(fit) == 68:
             estimate = np.asarray(fit, np.float64)
-            trust = np.isfinite(estimate).all(axis=1).astype(np.float64)
-            estimate = np.where(trust[:, None] > 0, estimate, points)
-            if fit_confidence is not None and len(fit_confidence) == 68:
-                trust *= np.clip(np.asarray(fit_confidence, np.float64), 0.0, 1.0)
+            weight = np.isfinite(estimate).all(axis=1).astype(np.float64)
+            estimate = np.where(weight[:, None] > 0, estimate, points)
             if visibility is not None and len(visibility) == mesh.n_vertices:
                 tri = np.maximum(landmark_map.triangle, 0)
                 seen = np.asarray(visibility, np.float64)[mesh.triangles[tri]].mean(axis=1)
-                trust *= np.clip(seen / self.params.covered_below, 0.0, 1.0)
-            self._mean[carried] = update_offsets(self._mean[carried], points[carried], estimate[carried],
-                                                 self._shape[carried], trust[carried], self.params.rate)
+            weight *= trust(68, fit_confidence, seen, self.params.covered_below)
+            estimate = estimate[carried]
+        self._mean[carried], offsets = fuse(self._mean[carried], points[carried], estimate,
+                                            self._shape[carried], weight[carried], self.params.rate)
         out = points.copy()
-        out[carried] += offsets_at(self._mean[carried], points[carried], self._shape[carried])
+        out[carried] += offsets
         return out
 
     def close(self) -> None:

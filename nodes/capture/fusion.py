@@ -30,17 +30,43 @@ def similarity_gain(points: np.ndarray, shape: np.ndarray) -> complex:
 
 
 def update_offsets(mean: np.ndarray, points: np.ndarray, estimate: np.ndarray, shape: np.ndarray,
-                   trust: np.ndarray, rate: float) -> np.ndarray:
+                   trust: np.ndarray, rate: float, gain: complex | None = None) -> np.ndarray:
     """(H,) complex: the running mean offset of ``estimate`` from ``points`` (both (H, 2), px) in the
     frame of ``shape`` (H, 2), moved towards this frame's offset by ``rate`` times ``trust`` (H,) 0..1
-    (an exponential moving average per point; an untrusted point keeps its mean)."""
-    k = similarity_gain(points, shape)
+    (an exponential moving average per point; an untrusted point keeps its mean). ``gain``:
+    :func:`similarity_gain` of ``points`` and ``shape``, when known."""
+    k = similarity_gain(points, shape) if gain is None else gain
     offset = k * ((estimate - points) @ np.array([1.0, 1j]))
     return mean + rate * np.asarray(trust, np.float64) * (offset - mean)
 
 
-def offsets_at(mean: np.ndarray, points: np.ndarray, shape: np.ndarray) -> np.ndarray:
+def offsets_at(mean: np.ndarray, points: np.ndarray, shape: np.ndarray, gain: complex | None = None
+               ) -> np.ndarray:
     """(H, 2) px: the mean offsets (H,) complex of :func:`update_offsets`, turned and scaled back to
-    the frame of ``points`` (H, 2)."""
-    back = mean / similarity_gain(points, shape)
+    the frame of ``points`` (H, 2); ``gain`` as there."""
+    back = mean / (similarity_gain(points, shape) if gain is None else gain)
     return np.c_[back.real, back.imag]
+
+
+def fuse(mean: np.ndarray, points: np.ndarray, estimate: np.ndarray | None, shape: np.ndarray,
+         trust: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """One frame of the fusion: the mean offsets (H,) complex with ``estimate`` (H, 2) taken in
+    (:func:`update_offsets`; None: kept) and their (H, 2) px offsets at ``points``
+    (:func:`offsets_at`), from one similarity fit."""
+    gain = similarity_gain(points, shape)
+    if estimate is not None:
+        mean = update_offsets(mean, points, estimate, shape, trust, rate, gain)
+    return mean, offsets_at(mean, points, shape, gain)
+
+
+def trust(n: int, confidence: np.ndarray | None = None, visibility: np.ndarray | None = None,
+          covered_below: float = 0.25) -> np.ndarray:
+    """(n,) 0..1: how much each point's estimate is taken in — its ``confidence`` (n,), times its
+    ``visibility`` (n,) over ``covered_below`` (a covered point's estimate is a guess), each clipped
+    to 0..1 and 1 where not given or of another length."""
+    out = np.ones(n)
+    if confidence is not None and len(confidence) == n:
+        out *= np.clip(np.asarray(confidence, np.float64), 0.0, 1.0)
+    if visibility is not None and len(visibility) == n:
+        out *= np.clip(np.asarray(visibility, np.float64) / covered_below, 0.0, 1.0)
+    return out
