@@ -1,9 +1,10 @@
 """Speed and memory of the monocular capture, printed and written as JSON.
 
 Per-frame time of the capture chain (LKTracker + LandmarkAnchor + ParticleFilter +
-LaplacianInit + LMMeshTracker + FeatureVertices + TrackingMonitor, framework
-included) in streaming mode on one core (BLAS limited to one thread), the
-first frame's work (detection, meshing, factorisation) reported apart:
+LaplacianInit + LMMeshTracker + FeatureVertices + TrackingMonitor, and
+LandmarkFusion where the graph has it; framework included) in streaming mode
+on one core (BLAS limited to one thread), the first frame's work (detection,
+meshing, factorisation) reported apart:
 
 * the real clip ``single_face.mp4`` (640x360) through ``graphs/capture2d.yaml``;
 * synthetic clips at 640x480 (face 250 px) and 1024x768 (face 400 px).
@@ -44,7 +45,7 @@ from nodeflow.threads import limit_threads
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS_JSON = RESULTS / "capture_speed.json"
-CHAIN = ("lk", "anchor", "pf", "guess", "lm", "features", "monitor")
+CHAIN = ("lk", "anchor", "pf", "guess", "lm", "features", "monitor", "fusion")
 
 
 def chain_times(profiler) -> dict:

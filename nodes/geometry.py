@@ -13,8 +13,10 @@ def cross2(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def signed_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(F,) signed triangle areas, px² (positive for counter-clockwise in (x, y))."""
     v = np.asarray(vertices, np.float64)
-    a, b, c = v[triangles[:, 0]], v[triangles[:, 1]], v[triangles[:, 2]]
-    return 0.5 * cross2(b - a, c - a)
+    x, y = v[:, 0], v[:, 1]
+    i, j, k = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    ax, ay = x[i], y[i]
+    return 0.5 * ((x[j] - ax) * (y[k] - ay) - (y[j] - ay) * (x[k] - ax))
 
 
 def project(k: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -125,8 +125,9 @@ class LandmarkAnchor(Node):
         self._fit0: np.ndarray | None = None
         self._previous: np.ndarray | None = None
 
-    def _confidence(self, points: np.ndarray, fit: np.ndarray | None = None) -> np.ndarray:
-        """(H,) float32: 1, and ``contour_confidence / (1 + (turn / turn_scale)⁴)`` for the contour points.
+    def _confidence(self, contour: float) -> np.ndarray:
+        """(H,) float32: 1, and ``contour`` for the contour points (:meth:`_contour_confidence`:
+        ``contour_confidence / (1 + (turn / turn_scale)⁴)``).
 
         ``turn`` is the nose tip's offset from the middle of the outer eye
         corners along the eye line, over their distance, measured on
@@ -153,8 +154,8 @@ class LandmarkAnchor(Node):
         0.37 / 3.86 → 0.35 / 3.48 px, its covered vertices 10 frames after it
         0.44 / 1.77 → 0.29 / 1.42, the head turn's 1.41 → 1.34 p95.
         """
-        out = np.ones(len(points), np.float32)
-        out[self._contour] = self._contour_confidence(points, fit)
+        out = np.ones(len(self._selection), np.float32)
+        out[self._contour] = contour
         return out
 
     def _contour_confidence(self, points: np.ndarray, fit: np.ndarray | None = None) -> float:
@@ -216,7 +217,7 @@ class LandmarkAnchor(Node):
                 self._offset = np.asarray(init, np.float64) - self._fit0
             return {"anchor": np.asarray(init, np.float32), "score": 0.0,
                     "point_scores": np.zeros(len(init), np.float32),
-                    "confidence": self._confidence(np.asarray(init, np.float64)),
+                    "confidence": self._confidence(self._contour_confidence(np.asarray(init, np.float64))),
                     "ms": 1000 * (time.perf_counter() - t0)}
         self._count += 1
         if points is None or self._count % self.params.every:
@@ -229,9 +230,10 @@ class LandmarkAnchor(Node):
             if checked is not None:
                 fit, anchor = checked
         self._previous = anchor
-        confidence = self._confidence(np.asarray(points, np.float64), anchor)
+        contour = self._contour_confidence(np.asarray(points, np.float64), anchor)
+        confidence = self._confidence(contour)
         confidence68 = np.ones(len(fit.points), np.float32)
-        confidence68[JAW68] = self._contour_confidence(np.asarray(points, np.float64), anchor)
+        confidence68[JAW68] = contour
         if fit.covered is not None:
             confidence *= (1 - self._selection @ fit.covered).astype(np.float32)
             confidence68 *= (1 - fit.covered).astype(np.float32)

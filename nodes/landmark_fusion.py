@@ -87,7 +87,7 @@ class LandmarkFusion(Node):
         estimate = np.asarray(anchor, np.float64) if anchor is not None and len(anchor) == len(fi) else None
         seen = np.asarray(visibility)[fi] if visibility is not None and len(visibility) == mesh.n_vertices \
             else None
-        self._mean, offsets = fuse(self._mean, x[fi], estimate, self._shape,
+        self._mean, offsets = fuse(self._mean, x.take(fi, axis=0), estimate, self._shape,
                                    trust(len(fi), anchor_confidence, seen, p.covered_below), p.rate)
         move = self._solver.displacement(offsets)
         move = limit_step(x, move, mesh.triangles, self._areas)

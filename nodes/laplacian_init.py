@@ -35,9 +35,9 @@ def affine_motion(points: np.ndarray, displacement: np.ndarray, at: np.ndarray) 
 
     ``displacement`` (K, 2) is the motion of ``points`` (K ≥ 3, not collinear).
     """
-    design = np.c_[points, np.ones(len(points))]
+    design = np.column_stack([points, np.ones(len(points))])
     coef, *_ = np.linalg.lstsq(design, displacement, rcond=None)
-    return np.c_[at, np.ones(len(at))] @ coef
+    return at @ coef[:2] + coef[2]
 
 
 class LaplacianInit(Node):

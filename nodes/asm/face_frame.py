@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from nodeflow_capture.asm.shape_model import Similarity
 from nodeflow_capture.geometry import rms_radius
 
 
@@ -33,6 +34,11 @@ class FaceFrame:
     def to_image(self, points: np.ndarray) -> np.ndarray:
         inv = cv2.invertAffineTransform(self.affine)
         return points @ inv[:, :2].T + inv[:, 2]
+
+    def pose_to_crop(self, pose: Similarity) -> Similarity:
+        """An image-frame pose in crop pixels (the crop is a scale and a shift of the image)."""
+        scale = float(self.affine[0, 0])
+        return Similarity(scale * pose.scale, pose.angle, scale * np.asarray(pose.shift) + self.affine[:, 2])
 
 
 def face_frame(gray: np.ndarray, shape: np.ndarray, reference_radius: float, side_radii: float,

@@ -57,18 +57,24 @@ class FitResult:
     covered: np.ndarray | None = None
 
 
-def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray) -> FitResult:
+def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray,
+            start_fit: tuple[Similarity, np.ndarray] | None = None) -> FitResult:
     """Fit the model to ``gray`` (H, W) from a starting shape ``start`` (N, 2) image px.
 
     ``settings.search`` picks the search: ``regression`` (the regression
     stages, each followed by the constrained shape-model fit), ``profiles``
     (the classical multi-resolution profile search), or ``regression+profiles``
-    (the first refined by the second at level 0).
+    (the first refined by the second at level 0). ``start_fit``: the shape
+    model's fit (image-frame pose, parameters) of ``start`` when known (a
+    posed box shape's is the box shape's fit, posed alike); else it is fitted.
     """
     t0 = time.perf_counter()
     s, shape_model = model.settings, model.shape_model
     frame = face_frame(gray, start, s.reference_radius, s.side_radii, s.levels)
-    pose, b = shape_model.fit(frame.to_crop(start))
+    if start_fit is None:
+        pose, b = shape_model.fit(frame.to_crop(start))
+    else:
+        pose, b = frame.pose_to_crop(start_fit[0]), np.asarray(start_fit[1], np.float64)
     iterations, covered = 0, None
     if s.search in ("regression", "regression+profiles"):
         pose, b, iterations, last = _regression_search(model, frame, pose, b)

@@ -11,12 +11,13 @@ from __future__ import annotations
 import json
 import zipfile
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 from nodeflow_capture.asm.occlusion import CoveredClassifier
 from nodeflow_capture.asm.regression import Stage
-from nodeflow_capture.asm.shape_model import ShapeModel
+from nodeflow_capture.asm.shape_model import ShapeModel, Similarity
 from nodeflow_capture.errors import InputError
 
 FORMAT = "nodeflow-asm"
@@ -143,6 +144,12 @@ class ASMModel:
     stages: list = field(default_factory=list)
     basis: np.ndarray | None = None
     covered: CoveredClassifier | None = None
+
+    @cached_property
+    def frontal_fit(self) -> tuple[Similarity, np.ndarray]:
+        """The shape model's fit (pose, parameters) of the frontal box shape. The fit commutes with
+        similarities, so a similarity ``S`` of the box shape fits as ``(S ∘ pose, parameters)``."""
+        return self.shape_model.fit(self.box_shapes["frontal"])
 
     def save(self, path: Path) -> None:
         """Write the model to ``path`` (.npz, compressed)."""

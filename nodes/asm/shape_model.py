@@ -33,6 +33,11 @@ class Similarity:
         rot = np.array([[c, s], [-s, c]]) / self.scale
         return (points - self.shift) @ rot.T
 
+    def after(self, other: Similarity) -> Similarity:
+        """The similarity ``x ↦ self(other(x))``."""
+        turn = complex(np.exp(1j * (self.angle + other.angle)))
+        return Similarity(self.scale * other.scale, float(np.angle(turn)), self.apply(other.shift))
+
 
 def align_similarity(source: np.ndarray, target: np.ndarray, weights: np.ndarray | None = None) -> Similarity:
     """The similarity taking ``source`` (N, 2) closest to ``target`` (N, 2), weighted least squares."""

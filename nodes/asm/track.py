@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from nodeflow_capture.asm.fit import FitResult, fit_asm
 from nodeflow_capture.asm.model_file import ASMModel
-from nodeflow_capture.asm.shape_model import align_similarity
+from nodeflow_capture.asm.shape_model import Similarity, align_similarity
 
 
 def posed_start(model: ASMModel, points: np.ndarray, selection: np.ndarray) -> np.ndarray:
@@ -31,11 +31,17 @@ def posed_start(model: ASMModel, points: np.ndarray, selection: np.ndarray) -> n
         Row-stochastic matrix taking the 68 landmarks to the tracked points
         (a markup's selection, e.g. lid middles as means of two landmarks).
     """
-    box = model.box_shapes["frontal"]
-    pose = align_similarity(selection @ box, np.asarray(points, np.float64))
-    return pose.apply(box)
+    return start_pose(model, points, selection).apply(model.box_shapes["frontal"])
+
+
+def start_pose(model: ASMModel, points: np.ndarray, selection: np.ndarray) -> Similarity:
+    """The similarity of :func:`posed_start`: the frontal mean box shape onto tracked ``points`` (H, 2)."""
+    return align_similarity(selection @ model.box_shapes["frontal"], np.asarray(points, np.float64))
 
 
 def fit_tracked(model: ASMModel, gray: np.ndarray, points: np.ndarray, selection: np.ndarray) -> FitResult:
-    """The ASM fit of ``gray`` (H, W) uint8 started from :func:`posed_start` of the tracked points."""
-    return fit_asm(model, gray, posed_start(model, points, selection))
+    """The ASM fit of ``gray`` (H, W) uint8 started from :func:`posed_start` of the tracked points
+    (the start's shape-model fit is the box shape's, posed: :attr:`ASMModel.frontal_fit`)."""
+    pose = start_pose(model, points, selection)
+    box_pose, box_params = model.frontal_fit
+    return fit_asm(model, gray, pose.apply(model.box_shapes["frontal"]), (pose.after(box_pose), box_params))

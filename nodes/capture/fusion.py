@@ -45,7 +45,7 @@ def offsets_at(mean: np.ndarray, points: np.ndarray, shape: np.ndarray, gain: co
     """(H, 2) px: the mean offsets (H,) complex of :func:`update_offsets`, turned and scaled back to
     the frame of ``points`` (H, 2); ``gain`` as there."""
     back = mean / (similarity_gain(points, shape) if gain is None else gain)
-    return np.c_[back.real, back.imag]
+    return np.column_stack([back.real, back.imag])
 
 
 def fuse(mean: np.ndarray, points: np.ndarray, estimate: np.ndarray | None, shape: np.ndarray,

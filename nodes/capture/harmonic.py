@@ -1,8 +1,10 @@
 """The harmonic deformation of a mesh (SPEC §2.2, eqs. 6–9).
 
 ``Δ = M⁻¹ L`` is the cotangent Laplace–Beltrami operator with Voronoi areas
-(eq. 8); :class:`HarmonicSolver` factorises ``L_pp`` once per mesh and solves
-eq. 9 for the free vertices given the feature (and seam) displacements.
+(eq. 8); :class:`HarmonicSolver` solves eq. 9 for the free vertices given the
+feature (and seam) displacements. The solution is linear in the feature
+displacements, so it is solved once per mesh for each feature point's unit
+displacement, and each frame is one (V, H) matrix product.
 """
 
 from __future__ import annotations
@@ -27,32 +29,39 @@ def laplace_beltrami(vertices: np.ndarray, triangles: np.ndarray) -> tuple[sp.cs
 
 
 class HarmonicSolver:
-    """Solves eq. 9 for one mesh: factorised once, then one solve per frame.
+    """Solves eq. 9 for one mesh: once per mesh for every feature point, then one product per frame.
 
     Parameters
     ----------
     mesh : Mesh
         Its reference vertices define the operator.
+
+    Attributes
+    ----------
+    free : ndarray, (F,) int
+        The vertices eq. 9 solves for (neither feature points nor seam).
+    operator : ndarray, (V, H) float64
+        Every vertex's displacement per unit displacement of each feature
+        point (the feature rows are the identity, the seam rows their
+        interpolation along the boundary, the free rows eq. 9's solution).
     """
 
     def __init__(self, mesh: Mesh):
         self.mesh = mesh
-        n = mesh.n_vertices
+        n, h = mesh.n_vertices, len(mesh.feature_index)
         lap, _ = laplace_beltrami(mesh.vertices, mesh.triangles)
         fixed = np.zeros(n, bool)
         fixed[mesh.feature_index] = True
         fixed[mesh.seam_index] = True
-        self.free = np.flatnonzero(~fixed)
-        self.fixed = np.flatnonzero(fixed)
-        self._l_ph = lap[self.free][:, self.fixed]
-        self._lu = splu((-lap[self.free][:, self.free]).tocsc()) if len(self.free) else None
+        self.free = free = np.flatnonzero(~fixed)
+        operator = np.zeros((n, h))
+        operator[mesh.feature_index] = np.eye(h)
+        operator[mesh.seam_index] = mesh.boundary_positions(np.eye(h))
+        if len(free):
+            lu = splu((-lap[free][:, free]).tocsc())
+            operator[free] = lu.solve(lap[free] @ operator)
+        self.operator = operator
 
     def displacement(self, feature_displacement: np.ndarray) -> np.ndarray:
         """(H, 2) feature displacements → (V, 2) harmonic displacement of every vertex."""
-        mesh = self.mesh
-        d = np.zeros((mesh.n_vertices, 2))
-        d[mesh.feature_index] = feature_displacement
-        d[mesh.seam_index] = mesh.boundary_positions(feature_displacement)
-        if self._lu is not None:
-            d[self.free] = self._lu.solve(self._l_ph @ d[self.fixed])
-        return d
+        return self.operator @ np.asarray(feature_displacement, np.float64)

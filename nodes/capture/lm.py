@@ -134,7 +134,7 @@ def anchor_term(model: MeshModel, x: np.ndarray, anchor: np.ndarray, slack: floa
     visibility: a covered point's landmark estimate is a guess).
     """
     h = model.mesh.feature_index
-    d = x[h] - anchor
+    d = x.take(h, axis=0) - anchor
     dist = np.sqrt((d**2).sum(axis=1))
     r = np.maximum(dist - slack, 0.0)
     q = 1.0 + r**2 / width**2

@@ -187,7 +187,8 @@ class MeshModel:
         solves for ``rhs`` and ``D``'s columns together, and ``x = y + Y (I − Dᵀ Y)⁻¹ Dᵀ y``
         (``y = K⁻¹ rhs``, ``Y = K⁻¹ D``). Returns float64.
         """
-        ordered = rhs[self.order] if downdate is None else np.column_stack([rhs, downdate])[self.order]
+        ordered = rhs[self.order] if downdate is None else \
+            np.column_stack([rhs, downdate]).take(self.order, axis=0)
         try:
             x = solveh_banded(bands.astype(np.float32), ordered.astype(np.float32), check_finite=False)
         except np.linalg.LinAlgError:

@@ -167,7 +167,7 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     if low.any():
         rows = np.flatnonzero(low)
         kept = (rows[:, None] * n + systematic_resample(w[rows], rng)).ravel()
-        parts[rows] = parts.reshape(h * n, 4)[kept].reshape(len(rows), n, 4)
+        parts[rows] = parts.reshape(h * n, 4).take(kept, axis=0).reshape(len(rows), n, 4)
         w[rows] = 1.0 / n
     match = lookup(maps, origin, estimate[:, None])[:, 0]
     templates = state.templates

@@ -281,7 +281,8 @@ def _pixel_cost(ref: Reference, r: np.ndarray) -> float:
 
 
 def _pixel_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
-    gg = np.c_[g[:, 0] * g[:, 0], g[:, 0] * g[:, 1], g[:, 1] * g[:, 1]]
+    gx, gy = g[:, 0], g[:, 1]
+    gg = np.column_stack([gx * gx, gx * gy, gy * gy])
     blocks = _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
     return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), blocks
 

@@ -125,8 +125,10 @@ def test_the_contour_is_trusted_only_where_both_the_tracked_points_and_the_fit_l
     turned[nose] += 0.3 * (frontal[right] - frontal[left])  # the nose tip a 30° turn's way along the eye line
     contour = node._contour
     assert node._turn(turned) - node._turn(frontal) == pytest.approx(0.3)
-    alone = node._confidence(frontal)[contour]
-    assert alone.min() > 0.5 * node.params.contour_confidence
+    alone = node._contour_confidence(frontal)
+    assert alone > 0.5 * node.params.contour_confidence
     for points, fit in ((frontal, turned), (turned, frontal)):
-        assert node._confidence(points, fit)[contour].max() < 0.05 * alone.min()
-    assert np.all(node._confidence(frontal, turned)[~contour] == 1.0)
+        assert node._contour_confidence(points, fit) < 0.05 * alone
+    confidence = node._confidence(node._contour_confidence(frontal, turned))
+    assert np.all(confidence[~contour] == 1.0)
+    np.testing.assert_allclose(confidence[contour], node._contour_confidence(frontal, turned), rtol=1e-6)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from nodeflow_capture.asm.dataset import find_faces, split
+from nodeflow_capture.asm.model_file import ASMModel
 from nodeflow_capture.asm.shape_model import ShapeModel, Similarity, align_similarity, procrustes
 from nodeflow_capture.geometry import rms_radius
 
@@ -89,3 +90,26 @@ def test_pdm_of_the_shared_training_faces_keeps_its_variance(shared_data):
     residual = dev - dev @ model.modes @ model.modes.T
     assert np.sum(residual**2) / np.sum(dev**2) <= 0.02 + 1e-9
     assert 5 <= model.n_modes <= 60
+
+
+def test_composed_similarities_apply_one_after_the_other():
+    rng = np.random.default_rng(3)
+    first = Similarity(1.3, 2.9, np.array([4.0, -2.0]))
+    second = Similarity(0.7, 1.1, np.array([-1.0, 5.0]))
+    points = rng.normal(size=(9, 2))
+    composed = second.after(first)
+    np.testing.assert_allclose(composed.apply(points), second.apply(first.apply(points)), atol=1e-12)
+    assert -np.pi < composed.angle <= np.pi
+
+
+def test_the_fit_of_a_similarity_of_a_shape_is_that_similarity_of_its_fit():
+    model = ASMModel.load()
+    box = model.box_shapes["frontal"]
+    pose, b = model.frontal_fit
+    move = Similarity(83.0, -0.4, np.array([310.0, 190.0]))
+    moved_pose, moved_b = model.shape_model.fit(move.apply(box))
+    np.testing.assert_allclose(moved_b, b, atol=1e-9 * np.abs(b).max())
+    expected = move.after(pose)
+    assert moved_pose.scale == pytest.approx(expected.scale, rel=1e-12)
+    assert moved_pose.angle == pytest.approx(expected.angle, abs=1e-12)
+    np.testing.assert_allclose(moved_pose.shift, expected.shift, atol=1e-9)
