@@ -328,12 +328,11 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
         alone decides) the gradient and bands are None when the data term gives its trace without
         them; ``sampled``: the frame's samples there, when known."""
         sampled = sample(pos) if sampled is None else sampled
-        cost, grad, blocks, seen = data_terms(model, refs, stack, pos, term, shading,
-                                              params.robust, occlusion, prior, derivatives, sampled)
+        cost, grad, bands, seen = data_terms(model, refs, stack, pos, term, shading,
+                                             params.robust, occlusion, prior, derivatives, sampled)
         if grad is None:
-            bands, curvature = None, blocks / model.n  # the mean of the Hessian's diagonal
+            bands, curvature = None, bands / model.n  # the trace: the mean of the Hessian's diagonal
         else:
-            bands = model.blocks_to_bands(blocks)
             curvature = float(bands[u].mean())
         nonlocal anchor_scale, lam, error, free
         if error is None and noise is not None:

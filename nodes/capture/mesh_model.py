@@ -18,6 +18,12 @@ from nodeflow_capture.types import Mesh
 from scipy.linalg import solveh_banded
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+CORNER_PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
+"""The six pairs ``(k, m)``, ``k ≤ m``, of a triangle's corners: the order of the pair moments
+(:meth:`MeshModel.moments_to_bands`)."""
+PAIR_INDEX = np.array([[CORNER_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
+"""(3, 3): the index in :data:`CORNER_PAIRS` of corners ``k`` and ``m`` (either order)."""
+
 
 class MeshModel:
     """What the tracker precomputes per mesh: dof indices, smoothness operator.
@@ -56,6 +62,9 @@ class MeshModel:
         self.bandwidth = int(np.abs(permuted.row - permuted.col).max())
 
         self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
+        dof_a, dof_b = np.arange(6)[:, None], np.arange(6)[None, :]  # dof 2k + axis of corner k
+        moment = PAIR_INDEX[dof_a // 2, dof_b // 2] * 3 + np.array([[0, 1], [1, 2]])[dof_a % 2, dof_b % 2]
+        self._moment_pick = (np.arange(len(t))[:, None, None] * 18 + moment).ravel()[self._block_upper]
         self.umbrella_bands = self.to_bands(self.umbrella_h)
         self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t, boundary_shape)
         self.interior_h = (self.harmonic.T @ self.harmonic).tocsr()
@@ -167,6 +176,21 @@ class MeshModel:
     def blocks_to_bands(self, blocks: np.ndarray) -> np.ndarray:
         """(F, 6, 6) triangle blocks → (bandwidth + 1, n) upper band storage in RCM order."""
         flat = np.bincount(self._block_slots, weights=blocks.ravel()[self._block_upper],
+                           minlength=(self.bandwidth + 1) * self.n)
+        return flat.reshape(self.bandwidth + 1, self.n)
+
+    def moments_to_bands(self, moments: np.ndarray) -> np.ndarray:
+        """(F, 6, 3) pair moments → (bandwidth + 1, n) upper band storage in RCM order.
+
+        ``moments[t, p, :]`` are the sums ``Σ β_k β_m (gx², gx gy, gy²)`` over
+        the pixels of triangle ``t`` for its corner pair ``p`` = (k, m) of
+        :data:`CORNER_PAIRS` (β the barycentric weights, g the image
+        gradient): the Gauss–Newton Hessian of a per-pixel residual, whose
+        block entry (2k + a, 2m + b) is one moment — so the bands are summed
+        from the moments without writing out the (F, 6, 6) blocks
+        (:meth:`blocks_to_bands` of those blocks, the same numbers).
+        """
+        flat = np.bincount(self._block_slots, weights=moments.ravel()[self._moment_pick],
                            minlength=(self.bandwidth + 1) * self.n)
         return flat.reshape(self.bandwidth + 1, self.n)
 

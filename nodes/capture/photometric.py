@@ -17,13 +17,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import scipy.sparse as sp
-from nodeflow_capture.capture.mesh_model import MeshModel
+from nodeflow_capture.capture.mesh_model import CORNER_PAIRS, PAIR_INDEX, MeshModel
 from nodeflow_capture.capture.raster import PixelTable, pixel_table, sample_bilinear
 from nodeflow_capture.types import Frame
 
-_PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
-_PAIR_INDEX = np.array([[_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
-_NORMAL_PAIR = np.tile(_PAIR_INDEX, (2, 2))
+_NORMAL_PAIR = np.tile(PAIR_INDEX, (2, 2))
 _NORMAL_MOMENT = np.kron([[0, 1], [1, 2]], np.ones((3, 3), np.intp))
 
 
@@ -117,7 +115,7 @@ def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
     ones = sp.csr_matrix((np.ones(n), (tri, cols)), shape=(f, n))
     bary = sp.csr_matrix((b.T.ravel(), ((np.arange(3)[:, None] * f + tri).ravel(), np.tile(cols, 3))),
                          shape=(3 * f, n))
-    pairs = np.stack([b[:, k] * b[:, m] for k, m in _PAIRS])
+    pairs = np.stack([b[:, k] * b[:, m] for k, m in CORNER_PAIRS])
     pair = sp.csr_matrix((pairs.ravel(), ((np.arange(6)[:, None] * f + tri).ravel(), np.tile(cols, 6))),
                          shape=(6 * f, n))
     covered = table.counts[table.counts > 0]
@@ -137,13 +135,13 @@ def shading_basis(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     radius = max(float(np.sqrt((d**2).sum(axis=1).mean())), 1e-9)
     basis = np.c_[np.ones(len(xy)), d / radius]
     sparse = basis[::SHADING_STEP]
-    return basis, np.stack([sparse[:, i] * sparse[:, j] for i, j in _PAIRS], axis=1)
+    return basis, np.stack([sparse[:, i] * sparse[:, j] for i, j in CORNER_PAIRS], axis=1)
 
 
 def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
     """(F, 6, 3) sums of β_k β_m · (gx², gx gy, gy²) → (F, 6, 6) Hessian blocks (dof = 2k + axis)."""
     f = len(moments)
-    m = moments[:, _PAIR_INDEX]
+    m = moments[:, PAIR_INDEX]
     out = np.empty((f, 3, 2, 3, 2))
     out[:, :, 0, :, 0] = m[..., 0]
     out[:, :, 0, :, 1] = m[..., 1]
@@ -283,8 +281,8 @@ def _pixel_cost(ref: Reference, r: np.ndarray) -> float:
 def _pixel_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
     gx, gy = g[:, 0], g[:, 1]
     gg = np.column_stack([gx * gx, gx * gy, gy * gy])
-    blocks = _blocks_from_moments((ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2))
-    return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), blocks
+    moments = (ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2)
+    return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), moments
 
 
 def _pixel_trace(ref: Reference, g: np.ndarray) -> float:
@@ -308,7 +306,8 @@ def _normalised_cost(ref: Reference, r: np.ndarray) -> float:
 
 
 def _normalised_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
-    gt, blocks = _pixel_terms(ref, r, g, f)
+    gt, moments = _pixel_terms(ref, r, g, f)
+    blocks = _blocks_from_moments(moments)
     u_sum = _per_vertex(ref.bary_matrix @ g, f)
     n_t = np.maximum(ref.table.counts, 1).astype(np.float64)
     blocks -= u_sum[:, :, None] * u_sum[:, None, :] / n_t[:, None, None]
@@ -324,9 +323,11 @@ class DataTerm:
     ----------
     cost : callable (Reference, r (N,)) -> float
         E_data of one reference from its per-pixel residuals.
-    terms : callable (Reference, r (N,), g (N, 2), F) -> (gradient (F, 6), blocks (F, 6, 6))
-        Per-triangle gradient and Gauss–Newton blocks (dof order 2k + axis) from
-        the residuals and the image gradients (gain applied).
+    terms : callable (Reference, r (N,), g (N, 2), F) -> (gradient (F, 6), Hessian part)
+        Per-triangle gradient and Gauss–Newton blocks (F, 6, 6) (dof order
+        2k + axis) from the residuals and the image gradients (gain applied),
+        or with ``moments`` the pair moments (F, 6, 3) the blocks are made of
+        (:meth:`MeshModel.moments_to_bands`).
     per_pixel : bool
         Whether its residuals are per pixel, so per-pixel robust weights
         (Huber) apply.
@@ -336,6 +337,8 @@ class DataTerm:
     occlusion : bool
         Whether the per-triangle Cauchy weights of occlusion handling apply
         (they replace the cost with their own).
+    moments : bool
+        Whether ``terms`` gives the pair moments instead of the blocks.
     """
 
     cost: Callable[[Reference, np.ndarray], float]
@@ -343,10 +346,12 @@ class DataTerm:
     per_pixel: bool
     occlusion: bool
     trace: Callable[[Reference, np.ndarray], float] | None = None
+    moments: bool = False
 
 
 DATA_TERMS: dict[str, DataTerm] = {
-    "per_pixel": DataTerm(_pixel_cost, _pixel_terms, per_pixel=True, occlusion=True, trace=_pixel_trace),
+    "per_pixel": DataTerm(_pixel_cost, _pixel_terms, per_pixel=True, occlusion=True, trace=_pixel_trace,
+                          moments=True),
     "triangle_sum": DataTerm(_sum_cost, _sum_terms, per_pixel=False, occlusion=False),
     "normalised": DataTerm(_normalised_cost, _normalised_terms, per_pixel=True, occlusion=False),
 }
@@ -408,7 +413,8 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
                occlusion: tuple[float, float] | None = None, prior: np.ndarray | None = None,
                derivatives: bool = True, sampled: list[Sampled] | None = None
                ) -> tuple[float, np.ndarray | None, np.ndarray | float, np.ndarray | None]:
-    """Cost, gradient (n,), per-triangle Hessian blocks (F, 6, 6) of E_data at (V, 2) positions.
+    """Cost, gradient (n,) and Gauss–Newton Hessian (the model's upper band storage, (bandwidth + 1, n))
+    of E_data at (V, 2) positions.
 
     ``occlusion`` = (c, σ) makes the per-pixel term robust per triangle: a
     triangle whose pixels' RMS residual is ``z`` robust standard deviations
@@ -420,13 +426,13 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
     None without ``occlusion``): the triangle's visibility. ``prior`` (F,)
     weighs the gain and bias fit (:func:`_photometric_residual`).
     ``derivatives=False`` (a term with a ``trace``) skips the gradient
-    (None) and the blocks, and gives the Hessian's trace (float) in their place.
+    (None) and the Hessian, and gives the Hessian's trace (float) in its place.
     ``sampled`` (:func:`sample_residuals` at ``x``, with the same ``shading``
     and ``prior``) saves sampling the frame and fitting the gain and bias again.
     """
     f = len(model.mesh.triangles)
     derivatives = derivatives or term.trace is None
-    cost, grad, blocks, trace = 0.0, np.zeros(model.n), np.zeros((f, 6, 6)), 0.0
+    cost, grad, hessian, trace = 0.0, np.zeros(model.n), None, 0.0
     visibility = None
     for ref, done in zip(refs, sampled or sample_residuals(refs, stack, x, shading, prior), strict=True):
         r, g = done.residual, done.samples[:, 1:] * np.reshape(done.gain, (-1, 1))
@@ -448,8 +454,11 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
             trace += term.trace(ref, g)
             continue
         gt, more = term.terms(ref, r, g, f)
-        blocks += more
+        hessian = more if hessian is None else hessian + more
         grad += np.bincount(model.dof.ravel(), weights=gt.ravel(), minlength=model.n)
     if not derivatives:
         return cost, None, trace, visibility
-    return cost, grad, blocks, visibility
+    if hessian is None:
+        return cost, grad, np.zeros((model.bandwidth + 1, model.n)), visibility
+    bands = model.moments_to_bands(hessian) if term.moments else model.blocks_to_bands(hessian)
+    return cost, grad, bands, visibility

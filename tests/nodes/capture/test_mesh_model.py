@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from nodeflow_capture.capture.mesh_model import MeshModel, boundary_affine_rows, boundary_vertices
+from nodeflow_capture.capture.mesh_model import (
+    CORNER_PAIRS,
+    MeshModel,
+    boundary_affine_rows,
+    boundary_vertices,
+)
 
 from tests.nodes.capture.test_folds import MESH
 
@@ -136,3 +141,17 @@ def test_a_stiffened_patch_costs_its_weight_to_bend_and_nothing_to_move_affinely
     assert abs(smooth(v @ a.T + t, v @ a.T + t, 0.0)[0]) < 1e-9
     plain = model.smooth_harmonic(bent, bent, 0.0)[0]
     assert 2.0 * plain < smooth(bent, bent, 0.0)[0] < 7.0 * plain
+
+
+def test_the_bands_summed_from_pair_moments_are_those_of_the_blocks_they_make():
+    model = MeshModel(MESH)
+    f = len(MESH.triangles)
+    moments = np.random.default_rng(2).normal(size=(f, 6, 3))
+    blocks = np.zeros((f, 6, 6))
+    for p, (k, m) in enumerate(CORNER_PAIRS):
+        for a in range(2):
+            for b in range(2):
+                value = moments[:, p, a + b]  # (gx², gx gy, gy²) by the two axes
+                blocks[:, 2 * k + a, 2 * m + b] = value
+                blocks[:, 2 * m + b, 2 * k + a] = value
+    np.testing.assert_array_equal(model.moments_to_bands(moments), model.blocks_to_bands(blocks))

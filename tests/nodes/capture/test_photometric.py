@@ -31,12 +31,12 @@ def _setting():
 def test_the_cost_only_evaluation_gives_the_same_cost_and_the_hessian_trace():
     model, ref, stack, x = _setting()
     term = DATA_TERMS["per_pixel"]
-    cost, _, blocks, seen = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0))
+    cost, _, bands, seen = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0))
     cost2, grad2, trace, seen2 = data_terms(model, [ref], stack, x, term, "planar", occlusion=(2.0, 5.0),
                                             derivatives=False)
     assert grad2 is None and np.isclose(cost2, cost, rtol=1e-12)
     assert np.allclose(seen2, seen)
-    diagonal = np.trace(blocks, axis1=1, axis2=2).sum()
+    diagonal = bands[model.bandwidth].sum()
     assert np.isclose(trace, diagonal, rtol=1e-9)
 
 
@@ -57,9 +57,9 @@ def test_a_start_s_samples_reused_give_the_same_terms_and_those_elsewhere_do_not
 
 def test_a_term_without_a_trace_always_gives_its_derivatives():
     model, ref, stack, x = _setting()
-    _, grad, blocks, _ = data_terms(model, [ref], stack, x, DATA_TERMS["triangle_sum"], "global",
-                                       derivatives=False)
-    assert grad is not None and blocks.shape == (len(MESH.triangles), 6, 6)
+    _, grad, bands, _ = data_terms(model, [ref], stack, x, DATA_TERMS["triangle_sum"], "global",
+                                      derivatives=False)
+    assert grad is not None and bands.shape == (model.bandwidth + 1, model.n)
 
 
 def test_a_large_face_is_sampled_more_sparsely_up_to_the_pixel_limit():
