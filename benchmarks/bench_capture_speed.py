@@ -187,17 +187,18 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
 
 
 def speed_table(results: dict) -> str:
-    """The per-clip table of docs/performance.md from this benchmark's results."""
-    header = ["clip", "chain ms/frame median (p90), the fastest run", "median of the runs", *CHAIN,
+    """The per-clip table of docs/performance.md from this benchmark's results (a column per node of
+    :data:`CHAIN` that some clip timed)."""
+    cases = {name: r for name, r in results.items() if isinstance(r, dict) and "chain_ms_median" in r}
+    timed = [n for n in CHAIN if any(n in r["per_node_ms_median"] for r in cases.values())]
+    header = ["clip", "chain ms/frame median (p90), the fastest run", "median of the runs", *timed,
               "framework", "reference workload ms"]
     rows = []
-    for name, r in results.items():
-        if not isinstance(r, dict) or "chain_ms_median" not in r:
-            continue
+    for name, r in cases.items():
         nodes = r["per_node_ms_median"]
         rows.append([name, f"{r['chain_ms_median']:.1f} ({r['chain_ms_p90']:.1f})",
                      f"{r['chain_ms_median_of_runs']:.1f} ({r['runs']} runs)",
-                     *(f"{nodes[n]:.2f}" if n in nodes else "" for n in CHAIN),
+                     *(f"{nodes[n]:.2f}" if n in nodes else "" for n in timed),
                      f"{r['framework_overhead_ms_median']:.2f}",
                      f"{r['reference_workload_ms']:.0f}" if "reference_workload_ms" in r else ""])
     return markdown_table(header, rows)
