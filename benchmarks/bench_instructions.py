@@ -14,7 +14,7 @@ next to nothing, unlike a video decoder). Two runs — of 2 frames and of
 difference over ``--frames`` is the chain's instructions a frame, start-up and
 the first frame's work (detection, meshing, factorisation) left out.
 
-    python benchmarks/bench_instructions.py [--root OTHER_CHECKOUT --json OUT.json]
+    python benchmarks/bench_instructions.py [--root CHECKOUT | -s NODE.PARAM=VALUE ...] [--json OUT.json]
 
 Needs ``valgrind`` (Debian: ``apt-get install valgrind``); a run takes a few
 minutes.
@@ -46,7 +46,7 @@ from nodeflow.graph import load_graph
 from nodeflow.runs import run_graph
 from nodeflow.threads import limit_threads
 with limit_threads(1), tempfile.TemporaryDirectory() as out:
-    graph = load_graph(Path(sys.argv[1]), {"video": sys.argv[2]}, [], out, allow_any_include=True)
+    graph = load_graph(Path(sys.argv[1]), {"video": sys.argv[2]}, sys.argv[3:], out, allow_any_include=True)
     outcome = run_graph(graph, out, progress=False)
     if outcome.status != "ok":
         raise SystemExit(outcome.error)
@@ -93,13 +93,14 @@ def environment(root: Path, folder: Path) -> dict[str, str]:
     return env
 
 
-def counted(graph: Path, frames: str, env: dict[str, str], folder: Path, name: str) -> subprocess.Popen:
-    """A callgrind run of the chain on ``frames`` (started, not waited for)."""
+def counted(graph: Path, frames: str, overrides: list[str], env: dict[str, str], folder: Path,
+            name: str) -> subprocess.Popen:
+    """A callgrind run of the chain on ``frames`` with parameter ``overrides`` (started, not waited for)."""
     script = folder / "runner.py"
     script.write_text(RUNNER)
     log = (folder / f"{name}.log").open("w")
     return subprocess.Popen(["valgrind", "--tool=callgrind", f"--callgrind-out-file={folder / name}.out",
-                             sys.executable, str(script), str(graph), frames],
+                             sys.executable, str(script), str(graph), frames, *overrides],
                             env=env, cwd=folder, stdout=log, stderr=subprocess.STDOUT)
 
 
@@ -115,6 +116,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--root", type=Path, default=ROOT, help="checkout to count (default: this one)")
     parser.add_argument("--frames", type=int, default=20, help="tracked frames counted (default 20)")
+    parser.add_argument("-s", "--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                        help="a parameter override, as nodeflow run's -s (e.g. capture/lk.iterations=10)")
     parser.add_argument("--json", type=Path, help=f"write the figures here (default for this checkout: "
                         f"benchmarks/results/{RESULTS_JSON.name})")
     args = parser.parse_args()
@@ -130,8 +133,8 @@ def main() -> None:
         video = data / "video" / "single_face.mp4"
         short = write_frames(video, 2, folder / "short")
         long = write_frames(video, 2 + args.frames, folder / "long")
-        runs = {"short": counted(graph, short, env, folder, "short"),
-                "long": counted(graph, long, env, folder, "long")}
+        runs = {"short": counted(graph, short, args.set, env, folder, "short"),
+                "long": counted(graph, long, args.set, env, folder, "long")}
         for name, run in runs.items():
             if run.wait() != 0:
                 log = (folder / f"{name}.log").read_text()
@@ -140,13 +143,16 @@ def main() -> None:
     per_frame = (counts["long"] - counts["short"]) / args.frames
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=args.root, capture_output=True,
                             text=True).stdout.strip()
-    results = {"checkout": str(args.root.resolve()), "commit": commit, "frames": args.frames,
+    results = {"checkout": str(args.root.resolve()), "commit": commit, "overrides": args.set,
+               "frames": args.frames,
                "instructions_2_frames": counts["short"],
                f"instructions_{2 + args.frames}_frames": counts["long"],
                "instructions_per_frame": per_frame}
-    print(f"{args.root} ({commit}): {per_frame / 1e6:.2f} M instructions a frame "
-          f"(callgrind, {args.frames} frames of single_face.mp4)")
-    write_results(args.json or (RESULTS_JSON if args.root.resolve() == ROOT else None), results)
+    print(f"{args.root} ({commit}{', ' + ' '.join(args.set) if args.set else ''}): "
+          f"{per_frame / 1e6:.2f} M instructions a frame (callgrind, {args.frames} frames of "
+          "single_face.mp4)")
+    default = RESULTS_JSON if args.root.resolve() == ROOT and not args.set else None
+    write_results(args.json or default, results)
 
 
 if __name__ == "__main__":

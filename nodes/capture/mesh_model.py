@@ -19,8 +19,9 @@ from scipy.linalg import solveh_banded
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 CORNER_PAIRS = [(k, m) for k in range(3) for m in range(k, 3)]
-"""The six pairs ``(k, m)``, ``k ≤ m``, of a triangle's corners: the order of the pair moments
-(:meth:`MeshModel.moments_to_bands`)."""
+"""The six pairs ``(k, m)``, ``k ≤ m``, of three items — a triangle's corners: the order of the pair
+moments (:meth:`MeshModel.moments_to_bands`); the planar shading's basis ``[1, u, v]`` takes its
+products in the same order."""
 PAIR_INDEX = np.array([[CORNER_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
 """(3, 3): the index in :data:`CORNER_PAIRS` of corners ``k`` and ``m`` (either order)."""
 
