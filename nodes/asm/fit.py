@@ -74,7 +74,7 @@ def fit_asm(model: ASMModel, gray: np.ndarray, start: np.ndarray,
     if start_fit is None:
         pose, b = shape_model.fit(frame.to_crop(start))
     else:
-        pose, b = frame.pose_to_crop(start_fit[0]), np.asarray(start_fit[1], np.float64)
+        pose, b = frame.pose_to_crop(start_fit[0]), np.array(start_fit[1], np.float64)  # its own copy
     iterations, covered = 0, None
     if s.search in ("regression", "regression+profiles"):
         pose, b, iterations, last = _regression_search(model, frame, pose, b)
