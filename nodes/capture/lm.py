@@ -406,9 +406,8 @@ def track_frame(model: MeshModel, refs: list[Reference], frame: Frame, starts: l
     for iteration in range(params.iterations):
         diag = bands[u]
         floor = 1e-9 * max(float(diag.max()), 1.0)
-        damped = bands.copy()
-        damped[u] = diag + mu * np.maximum(diag, floor) + floor
-        step = model.solve(damped, -grad, low).reshape(-1, 2)
+        damped = diag + mu * np.maximum(diag, floor) + floor
+        step = model.solve(bands, -grad, low, damped).reshape(-1, 2)
         if params.fold_free:
             step = limit_step(x, step, triangles, areas, ratio)
         candidate = x + step

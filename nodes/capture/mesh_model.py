@@ -202,9 +202,12 @@ class MeshModel:
         flat = np.bincount(slots, weights=coo.data[upper], minlength=(self.bandwidth + 1) * self.n)
         return flat.reshape(self.bandwidth + 1, self.n)
 
-    def solve(self, bands: np.ndarray, rhs: np.ndarray, downdate: np.ndarray | None = None) -> np.ndarray:
+    def solve(self, bands: np.ndarray, rhs: np.ndarray, downdate: np.ndarray | None = None,
+              diagonal: np.ndarray | None = None) -> np.ndarray:
         """Solve the SPD system ``(K − D Dᵀ) x = rhs``, ``K`` in band storage, ``rhs`` (n,) and the
         optional ``downdate`` ``D`` (n, k) in natural order (banded Cholesky; Woodbury for ``D``).
+        ``diagonal`` (n,), in band order, replaces ``K``'s main diagonal (LM's damped one): the
+        bands given are left as they are, and not copied for it.
 
         In single precision (twice as fast; an LM step needs a few digits, and
         the step's cost is checked in double precision), in double where the
@@ -214,17 +217,28 @@ class MeshModel:
         """
         ordered = rhs[self.order] if downdate is None else \
             np.column_stack([rhs, downdate]).take(self.order, axis=0)
+        single = np.asfortranarray(bands, dtype=np.float32)  # LAPACK's layout: factorised in place
+        if diagonal is not None:
+            single[self.bandwidth] = diagonal
         try:
-            x = solveh_banded(bands.astype(np.float32), ordered.astype(np.float32), check_finite=False)
+            x = solveh_banded(single, ordered.astype(np.float32), overwrite_ab=True, check_finite=False)
         except np.linalg.LinAlgError:
-            x = solveh_banded(bands, ordered, check_finite=False)
+            x = solveh_banded(self._with_diagonal(bands, diagonal), ordered, check_finite=False)
         if not np.isfinite(x).all():
-            x = solveh_banded(bands, ordered, check_finite=False)
+            x = solveh_banded(self._with_diagonal(bands, diagonal), ordered, check_finite=False)
         if downdate is not None:
             y, columns, d = x[:, 0].astype(np.float64), x[:, 1:].astype(np.float64), ordered[:, 1:]
             x = y + columns @ np.linalg.solve(np.eye(d.shape[1]) - d.T @ columns, d.T @ y)
         out = np.empty(len(x), np.float64)
         out[self.order] = x
+        return out
+
+    def _with_diagonal(self, bands: np.ndarray, diagonal: np.ndarray | None) -> np.ndarray:
+        """``bands``, or a copy with its main diagonal replaced by ``diagonal``."""
+        if diagonal is None:
+            return bands
+        out = bands.copy()
+        out[self.bandwidth] = diagonal
         return out
 
     def stiffened_harmonic(self, vertex_weights: np.ndarray) -> tuple[Callable, float, np.ndarray | None]:

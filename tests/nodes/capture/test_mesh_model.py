@@ -155,3 +155,15 @@ def test_the_bands_summed_from_pair_moments_are_those_of_the_blocks_they_make():
                 blocks[:, 2 * k + a, 2 * m + b] = value
                 blocks[:, 2 * m + b, 2 * k + a] = value
     np.testing.assert_array_equal(model.moments_to_bands(moments), model.blocks_to_bands(blocks))
+
+
+def test_a_solve_with_a_replaced_diagonal_leaves_the_bands_as_they_were():
+    model = MeshModel(MESH)
+    bands = model.to_bands((model.harmonic_h + sp.identity(model.n) * 0.5).tocsr())
+    before = bands.copy()
+    damped = 1.5 * bands[model.bandwidth] + 0.1
+    rhs = np.random.default_rng(4).normal(size=model.n)
+    replaced = bands.copy()
+    replaced[model.bandwidth] = damped
+    np.testing.assert_array_equal(model.solve(bands, rhs, diagonal=damped), model.solve(replaced, rhs))
+    np.testing.assert_array_equal(bands, before)
