@@ -24,6 +24,11 @@ moments (:meth:`MeshModel.moments_to_bands`); the planar shading's basis ``[1, u
 products in the same order."""
 PAIR_INDEX = np.array([[CORNER_PAIRS.index((min(k, m), max(k, m))) for m in range(3)] for k in range(3)])
 """(3, 3): the index in :data:`CORNER_PAIRS` of corners ``k`` and ``m`` (either order)."""
+_DOF_A, _DOF_B = np.arange(6)[:, None], np.arange(6)[None, :]  # dof 2k + axis of corner k
+_AXES = np.array([[0, 1], [1, 2]])  # (x, x) → gx², (x, y) → gx gy, (y, y) → gy²
+MOMENT_OF_BLOCK = PAIR_INDEX[_DOF_A // 2, _DOF_B // 2] * 3 + _AXES[_DOF_A % 2, _DOF_B % 2]
+"""(6, 6): which of a triangle's 18 pair moments (pair · 3 + (gx², gx gy, gy²)) each entry of its
+Gauss–Newton block is (:meth:`MeshModel.moments_to_bands`)."""
 
 
 class MeshModel:
@@ -63,9 +68,8 @@ class MeshModel:
         self.bandwidth = int(np.abs(permuted.row - permuted.col).max())
 
         self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
-        dof_a, dof_b = np.arange(6)[:, None], np.arange(6)[None, :]  # dof 2k + axis of corner k
-        moment = PAIR_INDEX[dof_a // 2, dof_b // 2] * 3 + np.array([[0, 1], [1, 2]])[dof_a % 2, dof_b % 2]
-        self._moment_pick = (np.arange(len(t))[:, None, None] * 18 + moment).ravel()[self._block_upper]
+        moments = np.arange(len(t))[:, None, None] * 18 + MOMENT_OF_BLOCK  # (F, 6, 6) flat moment indices
+        self._moment_pick = moments.ravel()[self._block_upper]
         self.umbrella_bands = self.to_bands(self.umbrella_h)
         self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t, boundary_shape)
         self.interior_h = (self.harmonic.T @ self.harmonic).tocsr()

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import scipy.sparse as sp
-from nodeflow_capture.capture.mesh_model import CORNER_PAIRS, PAIR_INDEX, MeshModel
+from nodeflow_capture.capture.mesh_model import CORNER_PAIRS, MOMENT_OF_BLOCK, PAIR_INDEX, MeshModel
 from nodeflow_capture.capture.raster import PixelTable, pixel_table, sample_bilinear
 from nodeflow_capture.types import Frame
 
@@ -140,14 +140,7 @@ def shading_basis(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _blocks_from_moments(moments: np.ndarray) -> np.ndarray:
     """(F, 6, 3) sums of β_k β_m · (gx², gx gy, gy²) → (F, 6, 6) Hessian blocks (dof = 2k + axis)."""
-    f = len(moments)
-    m = moments[:, PAIR_INDEX]
-    out = np.empty((f, 3, 2, 3, 2))
-    out[:, :, 0, :, 0] = m[..., 0]
-    out[:, :, 0, :, 1] = m[..., 1]
-    out[:, :, 1, :, 0] = m[..., 1]
-    out[:, :, 1, :, 1] = m[..., 2]
-    return out.reshape(f, 6, 6)
+    return moments.reshape(len(moments), 18)[:, MOMENT_OF_BLOCK]
 
 
 def _per_vertex(stacked: np.ndarray, f: int) -> np.ndarray:
