@@ -37,7 +37,7 @@ def project_with_jacobian(p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.
 def rms_radius(points: np.ndarray) -> float:
     """Root-mean-square distance of (N, 2) points from their centroid, px (the size of a face's points)."""
     p = np.asarray(points, np.float64)
-    return float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
+    return float(np.sqrt(((p - p.sum(axis=0) / len(p)) ** 2).sum(axis=1).sum() / len(p)))
 
 
 def median_distance(a: np.ndarray, b: np.ndarray) -> float:

@@ -51,7 +51,7 @@ def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int,
     hist = (np.bincount((base + low).ravel(), (mag.reshape(gu.shape) - upper).ravel(), minlength=size)
             + np.bincount((base + high).ravel(), upper.ravel(), minlength=size))
     hist = hist.astype(np.float32).reshape(n, -1)
-    hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6
+    hist /= np.sqrt((hist * hist).sum(axis=1, keepdims=True)) + 1e-6  # each row's L2 norm
     np.minimum(hist, 0.2, out=hist)
-    hist /= np.linalg.norm(hist, axis=1, keepdims=True) + 1e-6
+    hist /= np.sqrt((hist * hist).sum(axis=1, keepdims=True)) + 1e-6
     return hist

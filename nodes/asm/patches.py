@@ -11,9 +11,18 @@ the Mahalanobis distance costs 2·(2h + 1)²·q per position instead of its squa
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import cv2
 import numpy as np
 from nodeflow_capture.asm.profiles import parabola_shift
+
+
+@lru_cache(maxsize=16)
+def _grid(half: int) -> tuple[np.ndarray, np.ndarray]:
+    """The (2·half + 1)² grid's offsets u (along a row) and v (down a column), float32."""
+    t = np.arange(-half, half + 1, dtype=np.float32)
+    return np.meshgrid(t, t)
 
 
 def sample_grids(image: np.ndarray, points: np.ndarray, angle: float, half: int) -> np.ndarray:
@@ -21,9 +30,8 @@ def sample_grids(image: np.ndarray, points: np.ndarray, angle: float, half: int)
 
     Row index runs along the face's "down" axis, column index along its "right" axis.
     """
-    t = np.arange(-half, half + 1, dtype=np.float32)
     c, s = np.float32(np.cos(angle)), np.float32(np.sin(angle))
-    u, v = np.meshgrid(t, t)
+    u, v = _grid(half)
     dx, dy = c * u - s * v, s * u + c * v
     px = points[:, 0].astype(np.float32)[:, None, None] + dx
     py = points[:, 1].astype(np.float32)[:, None, None] + dy
@@ -49,10 +57,14 @@ def gradient_patches(grids: np.ndarray, half: int) -> np.ndarray:
     gx = 0.5 * (grids[:, 1:-1, 2:] - grids[:, 1:-1, :-2])
     gy = 0.5 * (grids[:, 2:, 1:-1] - grids[:, :-2, 1:-1])
     width = 2 * half + 1
-    wx = np.lib.stride_tricks.sliding_window_view(gx, (width, width), axis=(1, 2))
-    wy = np.lib.stride_tricks.sliding_window_view(gy, (width, width), axis=(1, 2))
-    n, w = wx.shape[0], wx.shape[1]
-    desc = np.concatenate([wx.reshape(n, w, w, -1), wy.reshape(n, w, w, -1)], axis=3)
+    n = len(grids)
+    if gx.shape[1] == width:  # one window position (a point's own descriptor): no sliding view
+        desc = np.concatenate([gx.reshape(n, 1, 1, -1), gy.reshape(n, 1, 1, -1)], axis=3)
+    else:
+        wx = np.lib.stride_tricks.sliding_window_view(gx, (width, width), axis=(1, 2))
+        wy = np.lib.stride_tricks.sliding_window_view(gy, (width, width), axis=(1, 2))
+        w = wx.shape[1]
+        desc = np.concatenate([wx.reshape(n, w, w, -1), wy.reshape(n, w, w, -1)], axis=3)
     return desc / (np.abs(desc).sum(axis=3, keepdims=True) + 1e-6)
 
 

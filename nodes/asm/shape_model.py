@@ -157,12 +157,13 @@ class ShapeModel:
         mean, modes, adjoint, bound = self._complex
         t = np.asarray(target, np.float64) @ np.array([1.0, 1j])
         w = None if weights is None else np.asarray(weights, np.float64) / np.sum(weights)
-        centre_t = t.mean() if w is None else w @ t
+        n, low = len(t), -bound
+        centre_t = t.sum() / n if w is None else w @ t
         t0 = t - centre_t
         b = np.zeros(self.n_modes) if b is None else np.asarray(b, np.float64)
         for step in range(max(iterations, 1)):
             shape = mean + modes @ b
-            centre_s = shape.mean() if w is None else w @ shape
+            centre_s = shape.sum() / n if w is None else w @ shape
             s0 = shape - centre_s
             if w is None:
                 a = (s0.conj() @ t0) / max(float((s0.real**2 + s0.imag**2).sum()), 1e-12)
@@ -170,7 +171,7 @@ class ShapeModel:
                 a = (w * s0.conj()) @ t0 / max(float(w @ (s0.real**2 + s0.imag**2)), 1e-12)
             shift = centre_t - a * centre_s
             if step < iterations:
-                b = np.clip((adjoint @ ((t - shift) / a - mean)).real, -bound, bound)
+                b = np.minimum(np.maximum((adjoint @ ((t - shift) / a - mean)).real, low), bound)
         return Similarity(float(abs(a)), float(np.angle(a)), np.array([shift.real, shift.imag])), b
 
     def moved_pose(self, pose: Similarity, move: np.ndarray) -> Similarity:

@@ -63,6 +63,7 @@ def track_points(prev: Frame, cur: Frame, points: np.ndarray, groups: list[str],
                                                 maxLevel=params.levels, criteria=criteria)
         ok = (st1.ravel() == 1) & (st2.ravel() == 1)
         out[idx[ok]] = fwd[ok]
-        fb[idx[ok]] = np.linalg.norm((back - pts[idx])[ok, 0], axis=1)
+        gap = (back - pts[idx])[ok, 0]
+        fb[idx[ok]] = np.sqrt((gap * gap).sum(axis=1))
     confidence = np.exp(-0.5 * (fb / params.fb_sigma) ** 2).astype(np.float32)
     return out.reshape(-1, 2) + offset, confidence, fb

@@ -165,8 +165,9 @@ def _ridge_solve(normal: np.ndarray, rhs: np.ndarray, previous: np.ndarray | Non
     """Solve ``normal · c = rhs``, with ``previous`` (the last frame's ``c``) as a prior weighing
     ``inertia`` times the data's own information on each coefficient (its normal matrix's diagonal)."""
     if previous is not None and inertia > 0:
-        prior = inertia * np.diag(normal)
-        normal = normal + np.diag(prior)
+        prior = inertia * normal.diagonal()
+        normal = normal.copy()
+        normal.flat[::len(normal) + 1] += prior
         rhs = rhs + prior * previous
     return np.linalg.solve(normal, rhs)
 
@@ -204,12 +205,18 @@ def _planar_gain_bias(value: np.ndarray, intensity: np.ndarray, weights: np.ndar
         return flat
     w, v, i = (a[::SHADING_STEP] for a in (weights, value, intensity))
     wv = w * v
-    sums = products.T @ np.stack([wv * v, wv, w], axis=1)  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
+    moments = np.empty((len(w), 3))
+    np.multiply(wv, v, out=moments[:, 0])
+    moments[:, 1], moments[:, 2] = wv, w
+    sums = products.T @ moments  # (6, 3): Σ w v² bb, Σ w v bb, Σ w bb
     normal = sums[_NORMAL_PAIR, _NORMAL_MOMENT]  # [[Σ w v² bbᵀ, Σ w v bbᵀ], [Σ w v bbᵀ, Σ w bbᵀ]]
     eigen = np.linalg.eigvalsh(normal)  # ascending; the condition number is their ratio
     if not eigen[0] > 1e-12 * eigen[-1]:
         return flat
-    rhs = (basis[::SHADING_STEP].T @ np.stack([wv * i, w * i], axis=1)).T.ravel()
+    targets = np.empty((len(w), 2))
+    np.multiply(wv, i, out=targets[:, 0])
+    np.multiply(w, i, out=targets[:, 1])
+    rhs = (basis[::SHADING_STEP].T @ targets).T.ravel()
     return _ridge_solve(normal, rhs, previous, inertia)
 
 
@@ -250,7 +257,7 @@ def _photometric_residual(ref: Reference, s: np.ndarray, shading: str, prior: np
         return ref.intensity - value, 1.0, None
     weights = np.ones(len(value)) if prior is None else np.asarray(prior, np.float64)[ref.table.triangle]
     if prior is not None and previous is not None:
-        covered = float(np.mean(weights < 0.5))
+        covered = np.count_nonzero(weights < 0.5) / len(weights)
         inertia *= covered / max(1.0 - covered, 1e-3)
     else:
         inertia = 0.0
