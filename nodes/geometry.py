@@ -15,8 +15,8 @@ def signed_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     v = np.asarray(vertices, np.float64)
     x, y = v[:, 0], v[:, 1]
     i, j, k = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    ax, ay = x[i], y[i]
-    return 0.5 * ((x[j] - ax) * (y[k] - ay) - (y[j] - ay) * (x[k] - ax))
+    ax, ay = x.take(i), y.take(i)  # take: far fewer instructions than indexing for these sizes
+    return 0.5 * ((x.take(j) - ax) * (y.take(k) - ay) - (y.take(j) - ay) * (x.take(k) - ax))
 
 
 def project(k: np.ndarray, points: np.ndarray) -> np.ndarray:

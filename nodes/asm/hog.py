@@ -26,6 +26,13 @@ def _layout(n: int, cell: int, cells: int, bins: int) -> tuple[np.ndarray, np.nd
     return u, v, (cell_index * bins).astype(np.intp)
 
 
+@lru_cache(maxsize=4)
+def _wraps(bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """(bins + 1,) each orientation slot's bin and the next bin round the circle (slot ``bins``: 2π)."""
+    slots = np.arange(bins + 1) % bins
+    return slots, (slots + 1) % bins
+
+
 def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int, cells: int = 3,
                  bins: int = 8) -> np.ndarray:
     """(N, cells·cells·bins) float32 descriptors of ``points`` (N, 2) in ``image`` (H, W) float32."""
@@ -43,10 +50,10 @@ def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int,
     pos = theta.reshape(gu.shape) * np.float32(bins / (2 * np.pi))
     floor = np.floor(pos)
     upper = (pos - floor) * mag.reshape(gu.shape)  # the vote of the next bin; the rest goes to this one
-    low = floor.astype(np.intp)
-    low[low >= bins] = 0  # theta rounded up to 2π
-    high = low + 1
-    high[high == bins] = 0
+    bin_of, next_of = _wraps(bins)
+    slot = floor.astype(np.intp)
+    low = bin_of.take(slot)  # theta rounded up to 2π is bin 0
+    high = next_of.take(slot)
     size = n * cells * cells * bins
     hist = (np.bincount((base + low).ravel(), (mag.reshape(gu.shape) - upper).ravel(), minlength=size)
             + np.bincount((base + high).ravel(), upper.ravel(), minlength=size))

@@ -79,20 +79,23 @@ def ncc_maps(gray: np.ndarray, templates: np.ndarray, centres: np.ndarray,
         region = (gray[y:y + side, x:x + side] if whole
                   else cv2.getRectSubPix(gray, (side, side), tuple(centre)))
         cv2.matchTemplate(region, tpl, cv2.TM_CCOEFF_NORMED, result=maps[i])
-    return np.nan_to_num(maps, nan=0.0), origin
+    return np.nan_to_num(maps, copy=False, nan=0.0), origin
 
 
 def lookup(maps: np.ndarray, origin: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """Bilinear lookup of (N, P, 2) image positions in (N, M, M) maps → (N, P)."""
     m = maps.shape[1]
-    local = np.clip(xy - origin[:, None, :], 0, m - 1 - 1e-6)
+    local = xy - origin[:, None, :]
+    np.minimum(np.maximum(local, 0, out=local), m - 1 - 1e-6, out=local)
     x0 = np.floor(local[..., 0])
     y0 = np.floor(local[..., 1])
     fx, fy = local[..., 0] - x0, local[..., 1] - y0
-    first = (np.arange(len(maps)) * (m * m))[:, None] + y0.astype(np.intp) * m + x0.astype(np.intp)
+    first = (y0 * m + x0).astype(np.intp)  # whole numbers: exact in floating point
+    first += (np.arange(len(maps)) * (m * m))[:, None]
     flat = maps.ravel()
-    return ((1 - fx) * (1 - fy) * flat[first] + fx * (1 - fy) * flat[first + 1]
-            + (1 - fx) * fy * flat[first + m] + fx * fy * flat[first + m + 1])
+    gx, gy = 1 - fx, 1 - fy
+    return (gx * gy * flat.take(first) + fx * gy * flat.take(first + 1)
+            + gx * fy * flat.take(first + m) + fx * fy * flat.take(first + m + 1))
 
 
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -103,7 +106,7 @@ def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.nda
     u = (rng.random((n, 1)) + np.arange(p)[None]) / p
     offsets = np.arange(n)[:, None]
     idx = np.searchsorted((cdf + offsets).ravel(), (u + offsets).ravel())
-    return (idx - (offsets * p).ravel().repeat(p)).reshape(n, p).clip(0, p - 1)
+    return np.minimum(np.maximum((idx - (offsets * p).ravel().repeat(p)).reshape(n, p), 0), p - 1)
 
 
 def start_state(gray: np.ndarray, points: np.ndarray, params: PFParams,
@@ -145,8 +148,10 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     h, n = state.particles.shape[:2]
     noise = rng.standard_normal((h, n, 4))
     noise *= np.array([p.position_noise, p.position_noise, p.velocity_noise, p.velocity_noise])
-    parts = state.particles * np.array([1.0, 1.0, p.velocity_damping, p.velocity_damping])
-    parts[..., :2] += parts[..., 2:]
+    parts = state.particles * np.array([1.0, 1.0, p.velocity_damping, p.velocity_damping]) \
+        if p.velocity_damping != 1.0 else state.particles.copy()
+    motion = parts.view(np.complex128)  # (H, P, 2): x + iy and vx + i vy, so x += vx, y += vy is one add
+    motion[..., 0] += motion[..., 1]
     parts += noise
     xy = parts[..., :2]
     z = np.asarray(measurement, np.float64)

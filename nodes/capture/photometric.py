@@ -280,7 +280,10 @@ def _pixel_cost(ref: Reference, r: np.ndarray) -> float:
 
 def _pixel_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[np.ndarray, np.ndarray]:
     gx, gy = g[:, 0], g[:, 1]
-    gg = np.column_stack([gx * gx, gx * gy, gy * gy])
+    gg = np.empty((len(g), 3))
+    np.multiply(gx, gx, out=gg[:, 0])
+    np.multiply(gx, gy, out=gg[:, 1])
+    np.multiply(gy, gy, out=gg[:, 2])
     moments = (ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2)
     return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), moments
 
@@ -443,7 +446,7 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
             z2 = np.bincount(ref.table.triangle, weights=r * r, minlength=f) / (n_t * sigma**2)
             visibility = 1.0 / (1.0 + z2 / c**2)
             robust_cost = float((n_t * sigma**2 * c**2 * np.log1p(z2 / c**2)).sum())
-            w = np.sqrt(visibility)[ref.table.triangle]
+            w = np.sqrt(visibility).take(ref.table.triangle)
             g, r = g * w[:, None], r * w
         if robust > 0 and term.per_pixel:
             scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
