@@ -194,7 +194,7 @@ class LMMeshTracker(Node):
         weights = prior = None
         if prev_visibility is not None and len(prev_visibility) == mesh.n_vertices:
             seen_before = np.asarray(prev_visibility, np.float64)
-            weights, prior = seen_before[mesh.feature_index], seen_before[mesh.triangles].mean(axis=1)
+            weights, prior = seen_before[mesh.feature_index], seen_before.take(mesh.triangles).sum(axis=1) / 3
         if anchor_confidence is not None and len(anchor_confidence) == len(mesh.feature_index):
             trust = np.asarray(anchor_confidence, np.float64)
             weights = trust if weights is None else weights * trust

@@ -41,7 +41,8 @@ def limit_step(x: np.ndarray, step: np.ndarray, triangles: np.ndarray, reference
     already = folded(x, triangles, reference_areas, min_ratio)
     scale = np.ones(len(x))
     for attempt in range(halvings + len(x)):
-        bad = folded(x + scale[:, None] * step, triangles, reference_areas, min_ratio) & ~already
+        trial = x + step if attempt == 0 else x + scale[:, None] * step  # the whole step first
+        bad = folded(trial, triangles, reference_areas, min_ratio) & ~already
         if not bad.any():
             break
         corners = np.unique(triangles[bad])

@@ -123,8 +123,9 @@ def sample_bilinear(image: np.ndarray, xy: np.ndarray) -> np.ndarray:
     n = len(xy)
     width = 1024
     rows = -(-n // width)
-    maps = np.zeros((2, rows * width), np.float32)
+    maps = np.empty((2, rows * width), np.float32)
     maps[:, :n] = xy.T
+    maps[:, n:] = 0.0
     out = cv2.remap(image, maps[0].reshape(rows, width), maps[1].reshape(rows, width), cv2.INTER_LINEAR,
                     borderMode=cv2.BORDER_REPLICATE)
     return out.reshape(rows * width, -1)[:n]
