@@ -68,7 +68,9 @@ class MeshModel:
         self.bandwidth = int(np.abs(permuted.row - permuted.col).max())
 
         self._block_upper, self._block_slots = self._band_slots(self.block_rows, self.block_cols)
-        moments = np.arange(len(t))[:, None, None] * 18 + MOMENT_OF_BLOCK  # (F, 6, 6) flat moment indices
+        pair, moment = np.divmod(MOMENT_OF_BLOCK, 3)
+        # (F, 6, 6): each block entry's index in the pair-major (6, F, 3) moments, the per-pixel term's layout
+        moments = pair * (3 * len(t)) + np.arange(len(t))[:, None, None] * 3 + moment
         self._moment_pick = moments.ravel()[self._block_upper]
         self.umbrella_bands = self.to_bands(self.umbrella_h)
         self.harmonic, self.boundary_umbrella = self._harmonic_operators(v, t, boundary_shape)
@@ -193,9 +195,12 @@ class MeshModel:
         gradient): the Gauss–Newton Hessian of a per-pixel residual, whose
         block entry (2k + a, 2m + b) is one moment — so the bands are summed
         from the moments without writing out the (F, 6, 6) blocks
-        (:meth:`blocks_to_bands` of those blocks, the same numbers).
+        (:meth:`blocks_to_bands` of those blocks, the same numbers). They are read
+        in pair-major order, (6, F, 3), the layout of the per-pixel term's product, whose
+        (F, 6, 3) view is then not copied.
         """
-        flat = np.bincount(self._block_slots, weights=moments.ravel()[self._moment_pick],
+        pair_major = np.ascontiguousarray(moments.transpose(1, 0, 2))
+        flat = np.bincount(self._block_slots, weights=pair_major.reshape(-1).take(self._moment_pick),
                            minlength=(self.bandwidth + 1) * self.n)
         return flat.reshape(self.bandwidth + 1, self.n)
 

@@ -85,7 +85,9 @@ def ncc_maps(gray: np.ndarray, templates: np.ndarray, centres: np.ndarray,
 def lookup(maps: np.ndarray, origin: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """Bilinear lookup of (N, P, 2) image positions in (N, M, M) maps → (N, P)."""
     m = maps.shape[1]
-    local = xy - origin[:, None, :]
+    local = np.empty(xy.shape)  # xy − origin a coordinate at a time (a length-2 inner axis is slow)
+    np.subtract(xy[..., 0], origin[:, None, 0], out=local[..., 0])
+    np.subtract(xy[..., 1], origin[:, None, 1], out=local[..., 1])
     np.minimum(np.maximum(local, 0, out=local), m - 1 - 1e-6, out=local)
     x0 = np.floor(local[..., 0])
     y0 = np.floor(local[..., 1])
@@ -160,8 +162,8 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     prior = np.einsum("hp,hpk->hk", state.weights, xy)
     maps, origin = ncc_maps(gray, state.templates, prior, p.search_radius)
     ncc = lookup(maps, origin, xy)
-    offset = xy - z[:, None]
-    d2 = np.einsum("hpk,hpk->hp", offset, offset)
+    dx, dy = xy[..., 0] - z[:, None, 0], xy[..., 1] - z[:, None, 1]
+    d2 = dx * dx + dy * dy
     log_w = np.log(state.weights + 1e-300) + p.sharpness * (ncc - 1) - (0.5 / sigma[:, None] ** 2) * d2
     log_w -= log_w.max(axis=1, keepdims=True)
     w = np.exp(log_w)

@@ -42,7 +42,10 @@ class FrameStack:
 
     def sample(self, xy: np.ndarray) -> np.ndarray:
         """(N, 3) bilinear samples at (N, 2) image positions (clamped to the region)."""
-        return sample_bilinear(self.data, xy - self.origin)
+        local = np.empty(xy.shape)  # xy − origin a column at a time (a length-2 inner axis is slow)
+        np.subtract(xy[:, 0], self.origin[0], out=local[:, 0])
+        np.subtract(xy[:, 1], self.origin[1], out=local[:, 1])
+        return sample_bilinear(self.data, local)
 
 
 def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> FrameStack:
@@ -73,14 +76,15 @@ class Reference:
     ``bary_matrix`` (3F, N) weights them by β_k, ``pair_matrix`` (6F, N) by
     β_k β_m (k ≤ m); ``triangle_scale`` is 1 / the mean pixel count of the
     covered triangles (the triangle-sum residuals' scale); ``bary_square``
-    (N,) is Σ_k β_k² per pixel (what a pixel adds to the Hessian's trace).
+    (N,) is Σ_k β_k² per pixel (what a pixel adds to the Hessian's trace). The
+    sparse matrices are compressed by column (as :attr:`PixelTable.interpolation`).
     """
 
     table: PixelTable
     intensity: np.ndarray
-    sum_matrix: sp.csr_matrix
-    bary_matrix: sp.csr_matrix
-    pair_matrix: sp.csr_matrix
+    sum_matrix: sp.csc_matrix
+    bary_matrix: sp.csc_matrix
+    pair_matrix: sp.csc_matrix
     triangle_scale: float
     bary_square: np.ndarray
     shading_basis: np.ndarray
@@ -112,11 +116,11 @@ def make_reference(frame: Frame, vertices: np.ndarray, triangles: np.ndarray,
     b, tri = table.bary, table.triangle
     n, f = len(tri), len(triangles)
     cols = np.arange(n)
-    ones = sp.csr_matrix((np.ones(n), (tri, cols)), shape=(f, n))
-    bary = sp.csr_matrix((b.T.ravel(), ((np.arange(3)[:, None] * f + tri).ravel(), np.tile(cols, 3))),
+    ones = sp.csc_matrix((np.ones(n), (tri, cols)), shape=(f, n))
+    bary = sp.csc_matrix((b.T.ravel(), ((np.arange(3)[:, None] * f + tri).ravel(), np.tile(cols, 3))),
                          shape=(3 * f, n))
     pairs = np.stack([b[:, k] * b[:, m] for k, m in CORNER_PAIRS])
-    pair = sp.csr_matrix((pairs.ravel(), ((np.arange(6)[:, None] * f + tri).ravel(), np.tile(cols, 6))),
+    pair = sp.csc_matrix((pairs.ravel(), ((np.arange(6)[:, None] * f + tri).ravel(), np.tile(cols, 6))),
                          shape=(6 * f, n))
     covered = table.counts[table.counts > 0]
     scale = 1.0 / max(float(covered.mean()), 1.0) if covered.size else 1.0
@@ -274,6 +278,16 @@ def _photometric_residual(ref: Reference, s: np.ndarray, shading: str, prior: np
     return ref.intensity - shaded, gain, coefficients
 
 
+def _scaled_rows(a: np.ndarray, w: np.ndarray | float) -> np.ndarray:
+    """(N, 2) float64: the rows of ``a`` (N, 2), strided or not, times ``w`` (N,) or a float, a column at
+    a time — the products of ``a * w[:, None]``, without numpy's loop over a length-2 inner axis
+    (ten times slower for a few thousand rows)."""
+    out = np.empty((len(a), 2))
+    np.multiply(a[:, 0], w, out=out[:, 0])
+    np.multiply(a[:, 1], w, out=out[:, 1])
+    return out
+
+
 def _pixel_cost(ref: Reference, r: np.ndarray) -> float:
     return float(r @ r)
 
@@ -285,12 +299,13 @@ def _pixel_terms(ref: Reference, r: np.ndarray, g: np.ndarray, f: int) -> tuple[
     np.multiply(gx, gy, out=gg[:, 1])
     np.multiply(gy, gy, out=gg[:, 2])
     moments = (ref.pair_matrix @ gg).reshape(6, f, 3).transpose(1, 0, 2)
-    return -_per_vertex(ref.bary_matrix @ (g * r[:, None]), f), moments
+    return -_per_vertex(ref.bary_matrix @ _scaled_rows(g, r), f), moments
 
 
 def _pixel_trace(ref: Reference, g: np.ndarray) -> float:
     """The trace of the per-pixel term's Gauss–Newton Hessian: Σ_pixels Σ_k β_k² |g|²."""
-    return float(ref.bary_square @ (g * g).sum(axis=1))
+    gx, gy = g[:, 0], g[:, 1]
+    return float(ref.bary_square @ (gx * gx + gy * gy))
 
 
 def _sum_cost(ref: Reference, r: np.ndarray) -> float:
@@ -438,7 +453,7 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
     cost, grad, hessian, trace = 0.0, np.zeros(model.n), None, 0.0
     visibility = None
     for ref, done in zip(refs, sampled or sample_residuals(refs, stack, x, shading, prior), strict=True):
-        r, g = done.residual, done.samples[:, 1:] * np.reshape(done.gain, (-1, 1))
+        r, g = done.residual, _scaled_rows(done.samples[:, 1:], done.gain)
         robust_cost = None
         if occlusion is not None and term.occlusion:
             c, sigma = occlusion
@@ -447,11 +462,11 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
             visibility = 1.0 / (1.0 + z2 / c**2)
             robust_cost = float((n_t * sigma**2 * c**2 * np.log1p(z2 / c**2)).sum())
             w = np.sqrt(visibility).take(ref.table.triangle)
-            g, r = g * w[:, None], r * w
+            g, r = _scaled_rows(g, w), r * w
         if robust > 0 and term.per_pixel:
             scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-6
             w = np.sqrt(np.minimum(1.0, robust * scale / np.maximum(np.abs(r), 1e-12)))
-            g, r = g * w[:, None], r * w
+            g, r = _scaled_rows(g, w), r * w
         cost += term.cost(ref, r) if robust_cost is None else robust_cost
         if not derivatives:
             trace += term.trace(ref, g)
