@@ -175,16 +175,17 @@ class MeshModel:
         return basis, share * (inverse_sqrt @ inverse_sqrt), np.sqrt(share) * (basis @ inverse_sqrt)
 
     def _band_slots(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Which (row, col) entries lie in the upper band, and their flat index in the band array."""
+        """Which (row, col) entries lie in the upper band, and their flat index in the band array (stored
+        in Fortran order, LAPACK's: band row ``bandwidth + i − j`` of column ``j``)."""
         i, j = self.rank[rows], self.rank[cols]
         upper = i <= j
-        return upper, (self.bandwidth + i[upper] - j[upper]) * self.n + j[upper]
+        return upper, j[upper] * (self.bandwidth + 1) + self.bandwidth + i[upper] - j[upper]
 
     def blocks_to_bands(self, blocks: np.ndarray) -> np.ndarray:
         """(F, 6, 6) triangle blocks → (bandwidth + 1, n) upper band storage in RCM order."""
         flat = np.bincount(self._block_slots, weights=blocks.ravel()[self._block_upper],
                            minlength=(self.bandwidth + 1) * self.n)
-        return flat.reshape(self.bandwidth + 1, self.n)
+        return flat.reshape(self.n, self.bandwidth + 1).T  # LAPACK's (Fortran) order
 
     def moments_to_bands(self, moments: np.ndarray) -> np.ndarray:
         """(F, 6, 3) pair moments → (bandwidth + 1, n) upper band storage in RCM order.
@@ -202,14 +203,14 @@ class MeshModel:
         pair_major = np.ascontiguousarray(moments.transpose(1, 0, 2))
         flat = np.bincount(self._block_slots, weights=pair_major.reshape(-1).take(self._moment_pick),
                            minlength=(self.bandwidth + 1) * self.n)
-        return flat.reshape(self.bandwidth + 1, self.n)
+        return flat.reshape(self.n, self.bandwidth + 1).T  # LAPACK's (Fortran) order
 
     def to_bands(self, h: sp.spmatrix) -> np.ndarray:
         """A sparse symmetric matrix with this mesh's pattern → upper band storage."""
         coo = h.tocoo()
         upper, slots = self._band_slots(coo.row, coo.col)
         flat = np.bincount(slots, weights=coo.data[upper], minlength=(self.bandwidth + 1) * self.n)
-        return flat.reshape(self.bandwidth + 1, self.n)
+        return flat.reshape(self.n, self.bandwidth + 1).T  # LAPACK's (Fortran) order
 
     def solve(self, bands: np.ndarray, rhs: np.ndarray, downdate: np.ndarray | None = None,
               diagonal: np.ndarray | None = None) -> np.ndarray:
@@ -246,7 +247,7 @@ class MeshModel:
         """``bands``, or a copy with its main diagonal replaced by ``diagonal``."""
         if diagonal is None:
             return bands
-        out = bands.copy()
+        out = bands.copy(order="F")
         out[self.bandwidth] = diagonal
         return out
 
@@ -265,8 +266,8 @@ class MeshModel:
         pointers, slots, values = self._row_pairs
         counts = pointers[rows + 1] - pointers[rows]
         pick = np.repeat(pointers[rows] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-        bands = self.harmonic_bands.copy()
-        np.add.at(bands.reshape(-1), slots[pick], np.repeat(extra[rows], counts) * values[pick])
+        bands = self.harmonic_bands.copy(order="F")
+        np.add.at(bands.T.reshape(-1), slots[pick], np.repeat(extra[rows], counts) * values[pick])  # a view
         basis, inverse, downdate = self._parallax(self._depth, self._share, extra)
 
         def smooth(x: np.ndarray, x_prev: np.ndarray, eps: float,

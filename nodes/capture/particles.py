@@ -100,6 +100,15 @@ def lookup(maps: np.ndarray, origin: np.ndarray, xy: np.ndarray) -> np.ndarray:
             + gx * fy * flat.take(first + m) + fx * fy * flat.take(first + m + 1))
 
 
+def _weighted_mean(weights: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """(H, 2) Σ_p w_hp · xy_hp of normalised weights (H, P) and positions (H, P, 2): one coordinate at a
+    time (an einsum over the length-2 axis of the strided positions is three times slower)."""
+    out = np.empty((len(xy), 2))
+    out[:, 0] = np.einsum("hp,hp->h", weights, xy[..., 0])
+    out[:, 1] = np.einsum("hp,hp->h", weights, xy[..., 1])
+    return out
+
+
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """(N, P) weights → (N, P) indices of the particles to keep (systematic resampling)."""
     n, p = weights.shape
@@ -159,7 +168,7 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     z = np.asarray(measurement, np.float64)
     conf = np.ones(h) if confidence is None else np.clip(np.asarray(confidence, np.float64), 0.02, 1)
     sigma = p.measurement_sigma / np.sqrt(conf)
-    prior = np.einsum("hp,hpk->hk", state.weights, xy)
+    prior = _weighted_mean(state.weights, xy)
     maps, origin = ncc_maps(gray, state.templates, prior, p.search_radius)
     ncc = lookup(maps, origin, xy)
     dx, dy = xy[..., 0] - z[:, None, 0], xy[..., 1] - z[:, None, 1]
@@ -168,7 +177,7 @@ def filter_step(state: ParticleState, gray: np.ndarray, measurement: np.ndarray,
     log_w -= log_w.max(axis=1, keepdims=True)
     w = np.exp(log_w)
     w /= w.sum(axis=1, keepdims=True)
-    estimate = np.einsum("hp,hpk->hk", w, xy)
+    estimate = _weighted_mean(w, xy)
     ess = 1.0 / np.einsum("hp,hp->h", w, w)
     low = ess < p.resample_threshold * n
     if low.any():

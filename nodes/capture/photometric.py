@@ -477,6 +477,6 @@ def data_terms(model: MeshModel, refs: list[Reference], stack: FrameStack, x: np
     if not derivatives:
         return cost, None, trace, visibility
     if hessian is None:
-        return cost, grad, np.zeros((model.bandwidth + 1, model.n)), visibility
+        return cost, grad, np.zeros((model.bandwidth + 1, model.n), order="F"), visibility
     bands = model.moments_to_bands(hessian) if term.moments else model.blocks_to_bands(hessian)
     return cost, grad, bands, visibility
