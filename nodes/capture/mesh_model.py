@@ -267,7 +267,8 @@ class MeshModel:
         counts = pointers[rows + 1] - pointers[rows]
         pick = np.repeat(pointers[rows] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
         bands = self.harmonic_bands.copy(order="F")
-        np.add.at(bands.T.reshape(-1), slots[pick], np.repeat(extra[rows], counts) * values[pick])  # a view
+        flat = bands.T.reshape(-1)  # a view: the Fortran-ordered bands' transpose is C-contiguous
+        np.add.at(flat, slots[pick], np.repeat(extra[rows], counts) * values[pick])
         basis, inverse, downdate = self._parallax(self._depth, self._share, extra)
 
         def smooth(x: np.ndarray, x_prev: np.ndarray, eps: float,
