@@ -183,9 +183,7 @@ class MeshModel:
 
     def blocks_to_bands(self, blocks: np.ndarray) -> np.ndarray:
         """(F, 6, 6) triangle blocks → (bandwidth + 1, n) upper band storage in RCM order."""
-        flat = np.bincount(self._block_slots, weights=blocks.ravel()[self._block_upper],
-                           minlength=(self.bandwidth + 1) * self.n)
-        return flat.reshape(self.n, self.bandwidth + 1).T  # LAPACK's (Fortran) order
+        return self._summed_bands(self._block_slots, blocks.ravel()[self._block_upper])
 
     def moments_to_bands(self, moments: np.ndarray) -> np.ndarray:
         """(F, 6, 3) pair moments → (bandwidth + 1, n) upper band storage in RCM order.
@@ -201,16 +199,19 @@ class MeshModel:
         (F, 6, 3) view is then not copied.
         """
         pair_major = np.ascontiguousarray(moments.transpose(1, 0, 2))
-        flat = np.bincount(self._block_slots, weights=pair_major.reshape(-1).take(self._moment_pick),
-                           minlength=(self.bandwidth + 1) * self.n)
-        return flat.reshape(self.n, self.bandwidth + 1).T  # LAPACK's (Fortran) order
+        return self._summed_bands(self._block_slots, pair_major.reshape(-1).take(self._moment_pick))
 
     def to_bands(self, h: sp.spmatrix) -> np.ndarray:
         """A sparse symmetric matrix with this mesh's pattern → upper band storage."""
         coo = h.tocoo()
         upper, slots = self._band_slots(coo.row, coo.col)
-        flat = np.bincount(slots, weights=coo.data[upper], minlength=(self.bandwidth + 1) * self.n)
-        return flat.reshape(self.n, self.bandwidth + 1).T  # LAPACK's (Fortran) order
+        return self._summed_bands(slots, coo.data[upper])
+
+    def _summed_bands(self, slots: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """(bandwidth + 1, n) band storage, Fortran-ordered (LAPACK's), of ``values`` summed into their flat
+        ``slots`` (:meth:`_band_slots`)."""
+        flat = np.bincount(slots, weights=values, minlength=(self.bandwidth + 1) * self.n)
+        return flat.reshape(self.n, self.bandwidth + 1).T
 
     def solve(self, bands: np.ndarray, rhs: np.ndarray, downdate: np.ndarray | None = None,
               diagonal: np.ndarray | None = None) -> np.ndarray:

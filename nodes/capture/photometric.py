@@ -42,10 +42,7 @@ class FrameStack:
 
     def sample(self, xy: np.ndarray) -> np.ndarray:
         """(N, 3) bilinear samples at (N, 2) image positions (clamped to the region)."""
-        local = np.empty(xy.shape)  # xy − origin a column at a time (a length-2 inner axis is slow)
-        np.subtract(xy[:, 0], self.origin[0], out=local[:, 0])
-        np.subtract(xy[:, 1], self.origin[1], out=local[:, 1])
-        return sample_bilinear(self.data, local)
+        return sample_bilinear(self.data, xy, self.origin)
 
 
 def frame_stack(frame: Frame, box: tuple[int, int, int, int] | None = None) -> FrameStack:

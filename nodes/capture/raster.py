@@ -114,9 +114,11 @@ def triangle_labels(vertices: np.ndarray, triangles: np.ndarray, box: tuple[int,
     return labels
 
 
-def sample_bilinear(image: np.ndarray, xy: np.ndarray) -> np.ndarray:
+def sample_bilinear(image: np.ndarray, xy: np.ndarray, origin: np.ndarray | None = None) -> np.ndarray:
     """Bilinear samples of an (H, W, C) float32 image at (N, 2) positions → (N, C) float32.
 
+    ``origin`` (2,): the position of the image's pixel [0, 0] in the frame of
+    ``xy`` (an image region's corner), subtracted as the maps are written.
     Positions outside the image take the nearest border value. OpenCV
     interpolates float32 images in floating point (checked against an exact
     bilinear formula in the tests); the maps are laid out 1024 wide because
@@ -126,7 +128,8 @@ def sample_bilinear(image: np.ndarray, xy: np.ndarray) -> np.ndarray:
     width = 1024
     rows = -(-n // width)
     maps = np.empty((2, rows * width), np.float32)
-    maps[:, :n] = xy.T
+    for axis, shift in enumerate((0.0, 0.0) if origin is None else origin):
+        np.subtract(xy[:, axis], shift, out=maps[axis, :n], casting="same_kind")  # a coordinate at a time
     maps[:, n:] = 0.0
     out = cv2.remap(image, maps[0].reshape(rows, width), maps[1].reshape(rows, width), cv2.INTER_LINEAR,
                     borderMode=cv2.BORDER_REPLICATE)
