@@ -26,6 +26,7 @@ turning head's nose stands 2–3 out (the 3D turn 2.9–3.0, carphone 2.0).
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import blas
 
 MIN_FRAMES = 10
 """Frames of motion before the estimate is used."""
@@ -52,28 +53,35 @@ class ParallaxDepth:
 
     def __init__(self, reference: np.ndarray, nose: np.ndarray, rim: np.ndarray):
         self.reference = np.asarray(reference, np.float64)
-        layout = np.c_[self.reference, np.ones(len(self.reference))]
-        self.non_affine = np.eye(len(layout)) - layout @ np.linalg.pinv(layout)  # (V, V) projector
+        self.layout = np.c_[self.reference, np.ones(len(self.reference))]  # (V, 3): the affine motions
+        self.layout_pinv = np.linalg.pinv(self.layout)  # (3, V)
         self.nose, self.rim = np.asarray(nose), np.asarray(rim)
-        self.scatter = np.zeros((len(layout), len(layout)))
+        self.scatter = np.zeros((len(self.layout), len(self.layout)), order="F")  # its upper triangle
+        self.total = 0.0
         self.frames = 0
         self.shape: np.ndarray | None = None
 
     def add(self, positions: np.ndarray) -> np.ndarray | None:
-        """Take one frame's tracked positions (V, 2) px; return the depth (V,) once usable, else None."""
-        r = self.non_affine @ (np.asarray(positions, np.float64) - self.reference)  # (V, 2)
-        self.scatter += r @ r.T
+        """Take one frame's tracked positions (V, 2) px; return the depth (V,) once usable, else None.
+
+        The scatter ``Σ r rᵀ`` is kept as its upper triangle (a BLAS rank-2 update, symmetric
+        products), and the non-affine part ``r = d − L L⁺ d`` from the (V, 3) affine layout ``L``.
+        """
+        d = np.asarray(positions, np.float64) - self.reference
+        r = d - self.layout @ (self.layout_pinv @ d)  # (V, 2)
+        self.scatter = blas.dsyrk(1.0, r, 1.0, self.scatter, overwrite_c=1)
+        self.total += float(np.einsum("ij,ij->", r, r))
         self.frames += 1
         z = self.shape if self.shape is not None else r.sum(axis=1)
         for _ in range(3):
-            z = self.scatter @ z
-            norm = float(np.linalg.norm(z))
+            z = blas.dsymv(1.0, self.scatter, z)
+            norm = float(np.sqrt(z @ z))
             if not norm > 0:  # no non-affine motion yet (or none along the start): start again next frame
                 self.shape = None
                 return None
             z = z / norm
         self.shape = z
-        explained, total = float(z @ self.scatter @ z), float(np.trace(self.scatter))
+        explained, total = float(z @ blas.dsymv(1.0, self.scatter, z)), self.total
         if self.frames < MIN_FRAMES or not total > 0 or explained < MIN_SHARE * total:
             return None
         if np.sqrt(explained / (self.frames * len(z))) < MIN_RMS:
