@@ -77,7 +77,8 @@ variants:
   "LM reference: previous frame (the paper)": {set: [capture/lm.reference=previous]}
   "LM reference: previous + first": {set: [capture/lm.reference=both]}
   "LM start": {grid: {capture/lm.initial_guess: [zero, previous_velocity]}}
-  "PF": {grid: {capture/pf.particles: [25, 400]}}
+  "PF": {grid: {capture/pf.particles: [25, 50, 400]}}
+  "LK convergence threshold, px": {grid: {capture/lk.epsilon: [0.01]}}
   "mesh": {grid: {capture/mesh.vertices: [150, 600]}}
   "LM smoothness free on affine motion only (a head turn's parallax not left free)":
     set: [capture/lm.parallax=0]

@@ -23,7 +23,8 @@ class LKParams(BaseModel):
     default_window: tuple[int, int] = Field((15, 15), description="window of the other groups, px")
     levels: int = Field(3, ge=0, le=6, description="pyramid levels above the full image")
     iterations: int = Field(30, ge=1, description="LK iterations per level")
-    epsilon: float = Field(0.01, gt=0, description="LK convergence threshold, px")
+    epsilon: float = Field(0.03, gt=0, description="LK convergence threshold, px (far below the "
+                           "particle filter's 0.7 px measurement sigma; 0.01 costs a sixth more)")
     fb_sigma: float = Field(0.5, gt=0, description="forward-backward error giving confidence e^-1/2, px")
     search_margin: int = Field(40, ge=0, description="largest motion searched beyond the pyramid, px")
 
