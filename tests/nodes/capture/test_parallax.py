@@ -57,3 +57,14 @@ def test_rigid_motion_and_a_warp_without_a_nose_give_no_depth():
     warp = np.c_[6.0 * bulge, 2.0 * bulge]
     warped = _estimate()
     assert all(warped.add(x) is None for x in _frames(None, warp)), "a cheek's bulge is not a head's relief"
+
+
+def test_the_scatter_is_the_sum_of_the_non_affine_motions_outer_products():
+    estimate = _estimate()
+    frames = _frames(np.linspace(0.0, 5.0, len(V)))
+    for x in frames:
+        estimate.add(x)
+    motions = [_non_affine(x - V) for x in frames]
+    scatter = sum(r @ r.T for r in motions)
+    assert np.allclose(np.triu(estimate.scatter), np.triu(scatter), atol=1e-9 * np.abs(scatter).max())
+    assert np.isclose(estimate.total, np.trace(scatter))
