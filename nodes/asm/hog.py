@@ -17,13 +17,22 @@ import numpy as np
 
 @lru_cache(maxsize=32)
 def _layout(n: int, cell: int, cells: int, bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sampling offsets u, v (S+2, S+2) of one grid (S = cell·cells) and each pixel's first bin slot."""
+    """Sampling offsets u, v (G, G) of one grid (G = S + 2, S = cell·cells) and the first bin slot
+    (n, L) of each position of the grids' flat span of interior pixels.
+
+    The span runs from the grid's pixel [1, 1] to [S, S] in row-major order (L = (S − 1)·G + S), so
+    each row's first and last pixel in between lie in it too; their slot is past the histograms
+    (a bin slot beyond ``n·cells²·bins`` that is dropped).
+    """
     side = cell * cells
-    t = np.arange(side + 2, dtype=np.float32) - np.float32((side + 1) / 2)
+    g = side + 2
+    t = np.arange(g, dtype=np.float32) - np.float32((side + 1) / 2)
     u, v = np.meshgrid(t, t)
-    row = np.arange(side) // cell
-    cell_index = (np.arange(n)[:, None, None] * cells + row[None, :, None]) * cells + row[None, None, :]
-    return u, v, (cell_index * bins).astype(np.intp)
+    row, col = np.divmod(g + 1 + np.arange((side - 1) * g + side), g)
+    cell_index = ((row - 1) // cell) * cells + np.minimum(np.maximum(col - 1, 0), side - 1) // cell
+    slots = (np.arange(n)[:, None] * (cells * cells) + cell_index) * bins
+    slots[:, (col < 1) | (col > side)] = n * cells * cells * bins
+    return u, v, slots.astype(np.intp)
 
 
 @lru_cache(maxsize=4)
@@ -36,27 +45,26 @@ def _wraps(bins: int) -> tuple[np.ndarray, np.ndarray]:
 def landmark_hog(image: np.ndarray, points: np.ndarray, angle: float, cell: int, cells: int = 3,
                  bins: int = 8) -> np.ndarray:
     """(N, cells·cells·bins) float32 descriptors of ``points`` (N, 2) in ``image`` (H, W) float32."""
-    side = cell * cells
+    g = cell * cells + 2
     n = len(points)
     u, v, base = _layout(n, cell, cells, bins)
     c, s = np.float32(np.cos(angle)), np.float32(np.sin(angle))
-    px = points[:, 0].astype(np.float32)[:, None, None] + (c * u - s * v)
-    py = points[:, 1].astype(np.float32)[:, None, None] + (s * u + c * v)
-    g = cv2.remap(image, px.reshape(n, -1), py.reshape(n, -1), cv2.INTER_LINEAR,
-                  borderMode=cv2.BORDER_REPLICATE).reshape(n, side + 2, side + 2)
-    gu = g[:, 1:-1, 2:] - g[:, 1:-1, :-2]
-    gv = g[:, 2:, 1:-1] - g[:, :-2, 1:-1]
-    mag, theta = cv2.cartToPolar(gu.reshape(n, -1), gv.reshape(n, -1))
-    pos = theta.reshape(gu.shape) * np.float32(bins / (2 * np.pi))
+    px = points[:, 0].astype(np.float32)[:, None] + (c * u - s * v).reshape(1, -1)
+    py = points[:, 1].astype(np.float32)[:, None] + (s * u + c * v).reshape(1, -1)
+    grids = cv2.remap(image, px, py, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)  # (n, G·G)
+    # central differences over the flat span (long contiguous rows instead of (n, S, S) strided views)
+    first, span = g + 1, base.shape[1]
+    gu = grids[:, first + 1:first + 1 + span] - grids[:, first - 1:first - 1 + span]
+    gv = grids[:, first + g:first + g + span] - grids[:, first - g:first - g + span]
+    mag, theta = cv2.cartToPolar(gu, gv)
+    pos = theta * np.float32(bins / (2 * np.pi))
     floor = np.floor(pos)
-    upper = (pos - floor) * mag.reshape(gu.shape)  # the vote of the next bin; the rest goes to this one
+    upper = (pos - floor) * mag  # the vote of the next bin; the rest goes to this one
     bin_of, next_of = _wraps(bins)
     slot = floor.astype(np.intp)
-    low = bin_of.take(slot)  # theta rounded up to 2π is bin 0
-    high = next_of.take(slot)
     size = n * cells * cells * bins
-    hist = (np.bincount((base + low).ravel(), (mag.reshape(gu.shape) - upper).ravel(), minlength=size)
-            + np.bincount((base + high).ravel(), upper.ravel(), minlength=size))
+    hist = (np.bincount((base + bin_of.take(slot)).ravel(), (mag - upper).ravel(), minlength=size + bins)
+            + np.bincount((base + next_of.take(slot)).ravel(), upper.ravel(), minlength=size + bins))[:size]
     hist = hist.astype(np.float32).reshape(n, -1)
     hist /= np.sqrt((hist * hist).sum(axis=1, keepdims=True)) + 1e-6  # each row's L2 norm
     np.minimum(hist, 0.2, out=hist)
