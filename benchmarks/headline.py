@@ -3,7 +3,8 @@
 Reads ``benchmarks/results/``: ``real_clips.json`` (bench_real_clips.py),
 ``real_probes.json`` (bench_real_probes.py), ``capture_sweep/results.json``
 (bench_sweep.py), ``capture_speed.json``
-(bench_capture_speed.py), ``mediapipe.json`` (bench_mediapipe.py) and
+(bench_capture_speed.py), ``speed_against.json`` (bench_speed_against.py),
+``mediapipe.json`` (bench_mediapipe.py) and
 ``batch_memory.json`` (bench_batch_memory.py), and writes the table between
 the README's ``bench:headline`` markers. The tests rebuild it from the same
 files, so a benchmark re-run without this one fails them until it is run too.
@@ -20,6 +21,7 @@ from results_io import RESULTS, ROOT, markdown_table, write_doc_tables
 
 FULL = "full: LK + PF + Laplacian + LM + anchor (defaults)"
 SPEED_TARGET_MS = 10.0  # issue 14: the capture chain at 640x360, per-frame landmark fit included
+SPEED_SET_AGAINST_MS = 7.9  # issue 14: what b28dba6's chain took, without the landmark fit, when it was set
 
 
 def load_results() -> dict:
@@ -28,6 +30,7 @@ def load_results() -> dict:
             "probes": json.loads((RESULTS / "real_probes.json").read_text()),
             "sweep": json.loads((RESULTS / "capture_sweep" / "results.json").read_text()),
             "speed": json.loads((RESULTS / "capture_speed.json").read_text()),
+            "against": json.loads((RESULTS / "speed_against.json").read_text()),
             "mediapipe": json.loads((RESULTS / "mediapipe.json").read_text()),
             "memory": json.loads((RESULTS / "batch_memory.json").read_text())}
 
@@ -116,11 +119,22 @@ def doc_tables(results: dict) -> dict[str, tuple[str, str]]:
                  f"{ms:.1f} ms a frame (fastest of {speed['runs']} runs; median of the runs "
                  f"{speed['chain_ms_median_of_runs']:.1f}; the machine's reference workload "
                  f"{speed['reference_workload_ms']:.0f} ms); MediaPipe FaceMesh on the same machine "
-                 f"{face_mesh['ms_median']:.1f} ms"])
+                 f"{face_mesh['ms_median']:.1f} ms; {against_sentence(results['against'])}"])
     largest = max(results["memory"]["runs"], key=lambda r: r["frames"])
     rows.append([f"batch mode memory, {largest['frames']:,} frames at 640x480",
                  f"{largest['peak_rss_mib']:.0f} MiB peak"])
     return {"headline": ("../README.md", markdown_table(["what", "figure"], rows))}
+
+
+def against_sentence(against: dict) -> str:
+    """The 640x360 chain against the code the target was set by (bench_speed_against.py's results)."""
+    clip = next(c for c in against["clips"] if c.startswith("single_face"))
+    s = against["clips"][clip]
+    allowance = SPEED_TARGET_MS / SPEED_SET_AGAINST_MS
+    return (f"against {against['other']}, whose {SPEED_SET_AGAINST_MS} ms the target was set by, alternately "
+            f"now ({len(against['pairs'])} pairs): it {s['other_ms'][0]:.1f} ms, this chain "
+            f"{s['ratio'][0]:.2f} times it ({s['ratio'][1]:.2f}–{s['ratio'][2]:.2f}; the target allowed "
+            f"{allowance:.2f})")
 
 
 def main() -> None:
