@@ -27,6 +27,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -40,20 +41,28 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS_JSON = RESULTS / "speed_against.json"
 
 
-def run_speed_benchmark(python: str, tree: Path, prefix: list[str]) -> dict[str, float]:
-    """Chain ms a frame per clip from one run of ``tree``'s capture speed benchmark under ``python``
-    (one fresh process a clip where the benchmark takes ``--runs``), given this checkout's shared data
-    (``$NODEFLOW_DATA``), so a checkout elsewhere times the real clip too."""
+@lru_cache(maxsize=4)
+def takes_runs(python: str, tree: Path) -> bool:
+    """Whether ``tree``'s capture speed benchmark takes ``--runs`` (asked once per checkout), with a
+    clear message where it is missing or ``python`` cannot run it."""
     script = tree / "benchmarks" / "bench_capture_speed.py"
     if not script.is_file():
         raise SystemExit(f"{tree} has no benchmarks/bench_capture_speed.py: is it a nodeflow checkout?")
     usage = subprocess.run([python, str(script), "--help"], cwd=tree, capture_output=True, text=True)
     if usage.returncode:
         raise SystemExit(f"{python} cannot run {script}:\n{usage.stderr.strip()[-2000:]}")
+    return "--runs" in usage.stdout
+
+
+def run_speed_benchmark(python: str, tree: Path, prefix: list[str]) -> dict[str, float]:
+    """Chain ms a frame per clip from one run of ``tree``'s capture speed benchmark under ``python``
+    (one fresh process a clip where the benchmark takes ``--runs``), given this checkout's shared data
+    (``$NODEFLOW_DATA``), so a checkout elsewhere times the real clip too."""
+    script = tree / "benchmarks" / "bench_capture_speed.py"
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "speed.json"
         command = [*prefix, python, str(script), "--json", str(out),
-                   *(["--runs", "1"] if "--runs" in usage.stdout else [])]
+                   *(["--runs", "1"] if takes_runs(python, tree) else [])]
         data = shared_data_dir()
         env = {**os.environ, **({"NODEFLOW_DATA": str(data)} if data is not None else {})}
         done = subprocess.run(command, cwd=tree, capture_output=True, text=True, env=env)

@@ -57,7 +57,6 @@ class ParallaxDepth:
         self.layout_pinv = np.linalg.pinv(self.layout)  # (3, V)
         self.nose, self.rim = np.asarray(nose), np.asarray(rim)
         self.scatter = np.zeros((len(self.layout), len(self.layout)), order="F")  # its upper triangle
-        self.total = 0.0
         self.frames = 0
         self.shape: np.ndarray | None = None
 
@@ -70,7 +69,6 @@ class ParallaxDepth:
         d = np.asarray(positions, np.float64) - self.reference
         r = d - self.layout @ (self.layout_pinv @ d)  # (V, 2)
         self.scatter = blas.dsyrk(1.0, r, 1.0, self.scatter, overwrite_c=1)
-        self.total += float(np.einsum("ij,ij->", r, r))
         self.frames += 1
         z = self.shape if self.shape is not None else r.sum(axis=1)
         for _ in range(3):
@@ -81,7 +79,7 @@ class ParallaxDepth:
                 return None
             z = z / norm
         self.shape = z
-        explained, total = float(z @ blas.dsymv(1.0, self.scatter, z)), self.total
+        explained, total = float(z @ blas.dsymv(1.0, self.scatter, z)), float(np.trace(self.scatter))
         if self.frames < MIN_FRAMES or not total > 0 or explained < MIN_SHARE * total:
             return None
         if np.sqrt(explained / (self.frames * len(z))) < MIN_RMS:

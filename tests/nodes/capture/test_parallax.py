@@ -67,4 +67,4 @@ def test_the_scatter_is_the_sum_of_the_non_affine_motions_outer_products():
     motions = [_non_affine(x - V) for x in frames]
     scatter = sum(r @ r.T for r in motions)
     assert np.allclose(np.triu(estimate.scatter), np.triu(scatter), atol=1e-9 * np.abs(scatter).max())
-    assert np.isclose(estimate.total, np.trace(scatter))
+    assert np.isclose(np.trace(estimate.scatter), np.trace(scatter))  # the total motion the share is of
